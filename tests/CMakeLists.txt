@@ -1,0 +1,34 @@
+# GoogleTest suite: tests/<room>/<file>_test.cc tests <room>/<file>.{h,cc}.
+include(GoogleTest)
+
+add_library(test_support STATIC support/process.cc)
+target_include_directories(test_support PUBLIC ${PROJECT_SOURCE_DIR})
+target_compile_definitions(test_support PRIVATE BSAC_BINARY="$<TARGET_FILE:bsac>")
+target_link_libraries(test_support PUBLIC GTest::gtest)
+bsac_target_options(test_support)
+add_dependencies(test_support bsac)
+
+# bsac_test(<name> <source> [libraries...]): one test binary, its tests registered with ctest.
+function(bsac_test name source)
+  add_executable(${name} ${source})
+  target_link_libraries(${name} PRIVATE ${ARGN} test_support GTest::gtest_main)
+  target_compile_definitions(${name} PRIVATE
+    BSAC_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    BSAC_ASSET_DIR="${PROJECT_SOURCE_DIR}/vecenv/assets"
+    BSAC_REFERENCE_DIR="${PROJECT_SOURCE_DIR}/../shared/reference/gym_mujoco_assets")
+  bsac_target_options(${name})
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+endfunction()
+
+bsac_test(rng_test kernels/rng_test.cc kernels)
+bsac_test(mujoco_version_test vecenv/mujoco_version_test.cc vecenv)
+bsac_test(cli_test engine/cli_test.cc engine)
+
+# Debian's interpreter, which sees Debian's python3-numpy and python3-h5py.
+if(EXISTS /usr/bin/python3)
+  set(Python3_EXECUTABLE /usr/bin/python3)
+endif()
+find_package(Python3 COMPONENTS Interpreter REQUIRED)
+add_test(NAME RoomEdges COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/room_edges_test.py
+                                ${PROJECT_SOURCE_DIR})
+set_tests_properties(RoomEdges PROPERTIES LABELS no_sanitizer)
