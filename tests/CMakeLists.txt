@@ -20,9 +20,10 @@ function(bsac_test name source)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endfunction()
 
-bsac_test(rng_test kernels/rng_test.cc kernels)
-bsac_test(mujoco_version_test vecenv/mujoco_version_test.cc vecenv)
-bsac_test(cli_test engine/cli_test.cc engine)
+# One list per room, so that the rooms' tests can be added to independently.
+add_subdirectory(kernels)
+add_subdirectory(vecenv)
+add_subdirectory(engine)
 
 # Debian's interpreter, which sees Debian's python3-numpy and python3-h5py.
 if(EXISTS /usr/bin/python3)

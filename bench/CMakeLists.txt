@@ -1,0 +1,8 @@
+# Google Benchmark targets. Figures, commands and machines are recorded in bench/README.md.
+
+# bsac_bench(<name> <source> [libraries...])
+function(bsac_bench name source)
+  add_executable(${name} ${source})
+  target_link_libraries(${name} PRIVATE ${ARGN} benchmark::benchmark)
+  bsac_target_options(${name})
+endfunction()

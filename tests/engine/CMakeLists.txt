@@ -1,0 +1,1 @@
+bsac_test(cli_test cli_test.cc engine)

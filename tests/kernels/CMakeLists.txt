@@ -1,0 +1,1 @@
+bsac_test(rng_test rng_test.cc kernels)

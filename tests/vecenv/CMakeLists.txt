@@ -1,0 +1,1 @@
+bsac_test(mujoco_version_test mujoco_version_test.cc vecenv)
