@@ -1,7 +1,19 @@
-# kernels: batched numerics on caller-owned buffers. Depends on Eigen only.
+# kernels: batched numerics on caller-owned buffers.
+# Data flow: ParamArena (values, grads) -> Dense/StateProjection/activations/TanhGaussian
+#            forward -> losses -> backward (grads +=) -> Adam.Step -> PolyakUpdate.
+# Depends on Eigen (element-wise work, the interface) and OpenBLAS's serial SGEMM (products).
 add_library(kernels STATIC
+  activation.cc
+  adam.cc
+  dense.cc
+  gemm.cc
+  loss.cc
+  param_arena.cc
   rng.cc
+  tanh_gaussian.cc
 )
 target_include_directories(kernels PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(kernels PUBLIC Eigen3::Eigen)
+target_link_libraries(kernels PUBLIC Eigen3::Eigen PRIVATE bsac_openblas)
+# Lets a test forbid Eigen heap allocation (Eigen::internal::set_is_malloc_allowed(false)).
+target_compile_definitions(kernels PUBLIC EIGEN_RUNTIME_NO_MALLOC)
 bsac_target_options(kernels)

@@ -14,7 +14,7 @@ from pathlib import Path
 ROOMS = {"kernels", "vecenv", "algo", "io", "engine"}
 # room -> what it may link to (rooms and external packages, by CMake target prefix).
 ALLOWED = {
-    "kernels": {"Eigen3::Eigen"},
+    "kernels": {"Eigen3::Eigen", "bsac_openblas"},
     "vecenv": {"mujoco::mujoco", "TBB::tbb"},
     "algo": {"kernels", "TBB::tbb"},
     "io": {"kernels", "hdf5::hdf5", "HDF5::HDF5"},

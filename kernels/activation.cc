@@ -1,0 +1,29 @@
+#include "kernels/activation.h"
+
+#include <Eigen/Core>
+
+namespace bsac::kernels {
+namespace {
+using Array = Eigen::Map<Eigen::ArrayXf>;
+using ConstArray = Eigen::Map<const Eigen::ArrayXf>;
+}  // namespace
+
+void ReluForward(float* y, const float* x, int64_t n) {
+  // A plain loop: GCC 12 vectorises it, and Eigen's AVX-512 max trips a false
+  // -Wmaybe-uninitialized in GCC 12's intrinsics header.
+  for (int64_t i = 0; i < n; ++i) y[i] = x[i] > 0.0f ? x[i] : 0.0f;
+}
+
+void ReluBackward(float* dx, const float* dy, const float* y, int64_t n) {
+  for (int64_t i = 0; i < n; ++i) dx[i] = y[i] > 0.0f ? dy[i] : 0.0f;
+}
+
+void TanhForward(float* y, const float* x, int64_t n) {
+  for (int64_t i = 0; i < n; ++i) y[i] = std::tanh(x[i]);
+}
+
+void TanhBackward(float* dx, const float* dy, const float* y, int64_t n) {
+  Array(dx, n) = ConstArray(dy, n) * (1.0f - ConstArray(y, n).square());
+}
+
+}  // namespace bsac::kernels

@@ -1,0 +1,43 @@
+#include "kernels/adam.h"
+
+#include <cmath>
+
+#include "kernels/loss.h"
+
+namespace bsac::kernels {
+
+Adam::Adam(int64_t size, AdamConfig config)
+    : config_(config), m_(static_cast<size_t>(size), 0.0f), v_(static_cast<size_t>(size), 0.0f) {}
+
+double Adam::Step(float* params, float* grad) {
+  const int64_t n = size();
+  const double norm = std::sqrt(SquaredNorm(grad, n));
+  if (config_.max_grad_norm > 0.0) {
+    const double coef = config_.max_grad_norm / (norm + 1e-6);
+    if (coef < 1.0) {
+      const float c = static_cast<float>(coef);
+      for (int64_t i = 0; i < n; ++i) grad[i] *= c;
+    }
+  }
+  ++step_;
+  // Each coefficient is computed in double and rounded to float once, as PyTorch does with
+  // its Python-float scalars.
+  const double bias1 = 1.0 - std::pow(config_.beta1, static_cast<double>(step_));
+  const double bias2 = 1.0 - std::pow(config_.beta2, static_cast<double>(step_));
+  const float b1 = static_cast<float>(config_.beta1), one_minus_b1 = static_cast<float>(1.0 - config_.beta1);
+  const float b2 = static_cast<float>(config_.beta2), one_minus_b2 = static_cast<float>(1.0 - config_.beta2);
+  const float step_size = static_cast<float>(config_.lr / bias1);
+  const float bias2_sqrt = static_cast<float>(std::sqrt(bias2));
+  const float eps = static_cast<float>(config_.eps);
+  float* m = m_.data();
+  float* v = v_.data();
+  for (int64_t i = 0; i < n; ++i) {
+    const float g = grad[i];
+    m[i] = b1 * m[i] + one_minus_b1 * g;
+    v[i] = b2 * v[i] + one_minus_b2 * g * g;
+    params[i] -= step_size * m[i] / (std::sqrt(v[i]) / bias2_sqrt + eps);
+  }
+  return norm;
+}
+
+}  // namespace bsac::kernels

@@ -1,0 +1,48 @@
+// Adam over a flat parameter array (a ParamArena), with PyTorch's formula and optional
+// gradient-norm clipping (torch.nn.utils.clip_grad_norm_):
+//   m = b1 m + (1 - b1) g;  v = b2 v + (1 - b2) g^2;  t += 1
+//   p -= (lr / (1 - b1^t)) m / (sqrt(v) / sqrt(1 - b2^t) + eps)
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+namespace bsac::kernels {
+
+// Hyperparameters in double, as PyTorch holds them (Python floats): 1 - beta2 is then exactly
+// 0.001 before it is rounded to float, not 1 - 0.999f.
+struct AdamConfig {
+  double lr = 3e-4;
+  double beta1 = 0.9;
+  double beta2 = 0.999;
+  double eps = 1e-8;
+  double max_grad_norm = 0.0;  // 0: no clipping
+};
+
+class Adam {
+ public:
+  Adam() = default;
+  Adam(int64_t size, AdamConfig config);
+
+  // One step on params[size] with grad[size]. Clipping (if on) scales grad in place.
+  // Returns the gradient's global L2 norm before clipping.
+  double Step(float* params, float* grad);
+
+  const AdamConfig& config() const { return config_; }
+  int64_t step_count() const { return step_; }
+  int64_t size() const { return static_cast<int64_t>(m_.size()); }
+  // The moments, for checkpoints.
+  std::vector<float>& first_moment() { return m_; }
+  std::vector<float>& second_moment() { return v_; }
+  const std::vector<float>& first_moment() const { return m_; }
+  const std::vector<float>& second_moment() const { return v_; }
+  void set_step_count(int64_t step) { step_ = step; }
+
+ private:
+  AdamConfig config_;
+  int64_t step_ = 0;
+  std::vector<float> m_;
+  std::vector<float> v_;
+};
+
+}  // namespace bsac::kernels

@@ -1,0 +1,56 @@
+// Dense layers over a batch, forward and backward, single and grouped.
+//
+// Dimension legend: B = batch, K = inputs, N = outputs, G = groups (same-shaped layers evaluated
+// together: the nodes of one DAG depth, or the twin critics), O = observation size.
+//
+// Layout: an activation matrix is feature-major, [F x B] row-major: feature f of sample b is at
+// f * B + b. So a layer is Y = W X + b (Y[N x B], W[N x K], X[K x B], b[N] added to every
+// column), which is the usual batch-major Y^T = X^T W^T + b transposed. Feature-major keeps
+// every node's slice of a fused product contiguous ([m*H x B] splits into m blocks [H x B]) and
+// makes bias sums and per-feature heads run along contiguous rows. Observations arrive
+// batch-major [B x O] from the pool and the replay; the state projection reads them as they are.
+//
+// Backward functions accumulate parameter gradients (dw += ..., db += ...): the caller zeroes
+// them once per update. Input gradients dx are overwritten, or accumulated with `accumulate_dx`.
+// Each optimised function has a ...Reference twin in plain loops, used by the tests.
+#pragma once
+
+namespace bsac::kernels {
+
+// y[N x B] = w[N x K] x[K x B] + b[N]  (b may be null). With `accumulate`, y += instead.
+void DenseForward(float* y, const float* w, const float* b, const float* x, int n, int k, int batch,
+                  bool accumulate = false);
+// dx[K x B] = w^T dy (or += with accumulate_dx; dx may be null), dw[N x K] += dy x^T,
+// db[N] += row sums of dy (db may be null).
+void DenseBackward(float* dx, float* dw, float* db, const float* dy, const float* w,
+                   const float* x, int n, int k, int batch, bool accumulate_dx = false);
+
+// The fused state projection: the state part of the first layer of every node at once.
+// y[M x B] = w[M x O] obs^T + b[M], obs batch-major [B x O]; M = sum of the nodes' widths.
+void StateProjectionForward(float* y, const float* w, const float* b, const float* obs, int m,
+                            int o, int batch);
+// dw[M x O] += dy obs, db[M] += row sums of dy. (No gradient flows into observations.)
+void StateProjectionBackward(float* dw, float* db, const float* dy, const float* obs, int m,
+                             int o, int batch);
+
+// G independent layers of one shape, stored contiguously: y[G x N x B], w[G x N x K], b[G x N],
+// x[G x K x B]. Equal to G calls of DenseForward / DenseBackward.
+void DenseForwardGrouped(float* y, const float* w, const float* b, const float* x, int groups,
+                         int n, int k, int batch);
+void DenseBackwardGrouped(float* dx, float* dw, float* db, const float* dy, const float* w,
+                          const float* x, int groups, int n, int k, int batch);
+
+// db[N] += row sums of dy[N x B], each sum accumulated in double.
+void AddRowSums(float* db, const float* dy, int n, int batch);
+
+// Plain-loop references of the above.
+void DenseForwardReference(float* y, const float* w, const float* b, const float* x, int n, int k,
+                           int batch, bool accumulate = false);
+void DenseBackwardReference(float* dx, float* dw, float* db, const float* dy, const float* w,
+                            const float* x, int n, int k, int batch, bool accumulate_dx = false);
+void StateProjectionForwardReference(float* y, const float* w, const float* b, const float* obs,
+                                     int m, int o, int batch);
+void StateProjectionBackwardReference(float* dw, float* db, const float* dy, const float* obs,
+                                      int m, int o, int batch);
+
+}  // namespace bsac::kernels

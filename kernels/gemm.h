@@ -1,0 +1,26 @@
+// Matrix products for the kernels: C = alpha * op(A) op(B) + beta * C on row-major float32.
+//
+// The fast path is OpenBLAS's single-threaded SGEMM (our oneTBB shards provide the threads);
+// GemmReference is the plain triple loop it is tested against.
+#pragma once
+
+#include <cstdint>
+
+namespace bsac::kernels {
+
+enum class Trans : uint8_t { kNo, kYes };
+
+// C[M x N] = alpha * op(A)[M x K] * op(B)[K x N] + beta * C, all row-major with leading
+// dimensions lda, ldb, ldc (elements between rows). op(X) = X or X^T.
+void Gemm(Trans trans_a, Trans trans_b, int m, int n, int k, float alpha, const float* a,
+          int lda, const float* b, int ldb, float beta, float* c, int ldc);
+
+// The same in plain loops, accumulating in double: the reference for tests.
+void GemmReference(Trans trans_a, Trans trans_b, int m, int n, int k, float alpha,
+                   const float* a, int lda, const float* b, int ldb, float beta, float* c,
+                   int ldc);
+
+// Name of the BLAS core OpenBLAS selected (e.g. "SkylakeX", "Haswell"), for benchmark labels.
+const char* BlasCoreName();
+
+}  // namespace bsac::kernels

@@ -1,0 +1,61 @@
+#include "kernels/adam.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+namespace bsac::kernels {
+namespace {
+
+// One parameter p = 1, lr 0.1, betas (0.9, 0.999), eps 1e-8, gradients 0.5, -0.25, 1.0.
+// Step 1 by hand: m = 0.05, v = 2.5e-4; bias corrections 0.1 and 1e-3, so
+// p = 1 - (0.1 / 0.1) * 0.05 / (sqrt(2.5e-4) / sqrt(1e-3) + 1e-8) = 1 - 0.05 / 0.50000001.
+// Steps 2 and 3 continue the same recurrences (values from the formula in double).
+TEST(Adam, ThreeHandComputedSteps) {
+  Adam adam(1, AdamConfig{0.1, 0.9, 0.999, 1e-8, 0.0});
+  float p = 1.0f;
+  const float grads[] = {0.5f, -0.25f, 1.0f};
+  const double expected_p[] = {1.0 - 0.05 / 0.50000001, 0.8733662987078463, 0.8075551396770898};
+  const double expected_m[] = {0.05, 0.02, 0.118};
+  const double expected_v[] = {2.5e-4, 3.1225e-4, 1.31193775e-3};
+  for (int t = 0; t < 3; ++t) {
+    float g = grads[t];
+    adam.Step(&p, &g);
+    EXPECT_NEAR(p, expected_p[t], 1e-7) << "step " << t + 1;
+    EXPECT_NEAR(adam.first_moment()[0], expected_m[t], 1e-6 * expected_m[t]) << "step " << t + 1;
+    EXPECT_NEAR(adam.second_moment()[0], expected_v[t], 1e-6 * expected_v[t]) << "step " << t + 1;
+  }
+  EXPECT_EQ(adam.step_count(), 3);
+}
+
+// Recorded with torch 1.13.1 (Debian's python3-torch): tests/reference/adam_example.py.
+#include "tests/kernels/adam_example.inc"
+
+TEST(Adam, MatchesTorchRecordedExample) {
+  Adam adam(kTorchN, AdamConfig{kTorchLr, 0.9, 0.999, 1e-8, 0.0});
+  std::vector<float> p(kTorchInitial, kTorchInitial + kTorchN);
+  for (int t = 0; t < kTorchSteps; ++t) {
+    std::vector<float> g(kTorchGrads[t], kTorchGrads[t] + kTorchN);
+    adam.Step(p.data(), g.data());
+  }
+  for (int i = 0; i < kTorchN; ++i) {
+    // Same float operations in the same order as torch's single-tensor Adam.
+    EXPECT_NEAR(p[i], kTorchFinal[i], 2e-7 * (1 + std::abs(kTorchFinal[i]))) << i;
+  }
+}
+
+TEST(Adam, ClipsTheGlobalGradientNorm) {
+  Adam adam(2, AdamConfig{0.1, 0.9, 0.999, 1e-8, 1.0});
+  float p[] = {0.0f, 0.0f}, g[] = {3.0f, 4.0f};
+  EXPECT_DOUBLE_EQ(adam.Step(p, g), 5.0);
+  // Scaled by 1 / (5 + 1e-6), as torch.nn.utils.clip_grad_norm_.
+  EXPECT_NEAR(g[0], 0.6f, 1e-6);
+  EXPECT_NEAR(g[1], 0.8f, 1e-6);
+  float q[] = {0.0f}, small[] = {0.5f};
+  Adam unclipped(1, AdamConfig{0.1, 0.9, 0.999, 1e-8, 1.0});
+  unclipped.Step(q, small);
+  EXPECT_EQ(small[0], 0.5f);
+}
+
+}  // namespace
+}  // namespace bsac::kernels

@@ -1,0 +1,48 @@
+#include "kernels/gemm.h"
+
+#include <gtest/gtest.h>
+
+#include <tuple>
+
+#include "tests/support/numeric.h"
+
+namespace bsac::kernels {
+namespace {
+
+using bsac::testing::RandomFloats;
+using bsac::testing::WorstRatio;
+
+class GemmTest : public ::testing::TestWithParam<std::tuple<int, int, int, bool, bool>> {};
+
+TEST_P(GemmTest, EqualsReferenceLoop) {
+  const auto [m, n, k, ta, tb] = GetParam();
+  const Trans trans_a = ta ? Trans::kYes : Trans::kNo, trans_b = tb ? Trans::kYes : Trans::kNo;
+  // Leading dimensions larger than the rows, to exercise strides.
+  const int lda = (ta ? m : k) + 3, ldb = (tb ? k : n) + 1, ldc = n + 2;
+  const auto a = RandomFloats(static_cast<int64_t>(ta ? k : m) * lda, 1);
+  const auto b = RandomFloats(static_cast<int64_t>(tb ? n : k) * ldb, 2);
+  auto c = RandomFloats(static_cast<int64_t>(m) * ldc, 3);
+  auto c_ref = c;
+  Gemm(trans_a, trans_b, m, n, k, 0.75f, a.data(), lda, b.data(), ldb, 0.5f, c.data(), ldc);
+  GemmReference(trans_a, trans_b, m, n, k, 0.75f, a.data(), lda, b.data(), ldb, 0.5f,
+                c_ref.data(), ldc);
+  EXPECT_LE(WorstRatio(c.data(), c_ref.data(), static_cast<int64_t>(c.size()), 2e-6 * k, 1e-6),
+            1.0);
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Shapes, GemmTest,
+    ::testing::Combine(::testing::Values(1, 17, 64), ::testing::Values(1, 6, 33),
+                       ::testing::Values(1, 14, 257), ::testing::Bool(), ::testing::Bool()));
+
+TEST(Gemm, BetaZeroOverwrites) {
+  const auto a = RandomFloats(4 * 5, 4), b = RandomFloats(5 * 3, 5);
+  std::vector<float> c(4 * 3, 1e30f), c_ref(4 * 3, 0.0f);
+  Gemm(Trans::kNo, Trans::kNo, 4, 3, 5, 1.0f, a.data(), 5, b.data(), 3, 0.0f, c.data(), 3);
+  GemmReference(Trans::kNo, Trans::kNo, 4, 3, 5, 1.0f, a.data(), 5, b.data(), 3, 0.0f,
+                c_ref.data(), 3);
+  EXPECT_LE(WorstRatio(c.data(), c_ref.data(), 12, 1e-6, 1e-6), 1.0);
+}
+
+}  // namespace
+}  // namespace bsac::kernels

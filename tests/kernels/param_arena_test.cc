@@ -1,0 +1,51 @@
+#include "kernels/param_arena.h"
+
+#include <gtest/gtest.h>
+
+#include <cstdint>
+#include <stdexcept>
+
+namespace bsac::kernels {
+namespace {
+
+TEST(ParamArena, ViewsAreAlignedAndDisjoint) {
+  ParamArena arena;
+  const int w = arena.Add("layer0/weight", {5, 3});
+  const int b = arena.Add("layer0/bias", {5});
+  arena.Allocate();
+  EXPECT_EQ(arena.views()[w].size, 15);
+  EXPECT_EQ(arena.views()[b].offset, 16);  // 15 rounded up to 64 bytes
+  EXPECT_EQ(arena.size(), 32);
+  EXPECT_EQ(reinterpret_cast<uintptr_t>(arena.Param(b)) % 64, 0u);
+  EXPECT_EQ(arena.Find("layer0/bias"), b);
+  for (int64_t i = 0; i < arena.size(); ++i) ASSERT_EQ(arena.data()[i], 0.0f);
+  arena.Param(w)[14] = 1.0f;
+  EXPECT_EQ(arena.Param(b)[0], 0.0f);
+}
+
+TEST(ParamArena, RejectsBadDeclarations) {
+  ParamArena arena;
+  arena.Add("a", {2});
+  EXPECT_THROW(arena.Add("a", {3}), std::invalid_argument);
+  EXPECT_THROW(arena.Add("z", {0, 2}), std::invalid_argument);
+  arena.Allocate();
+  EXPECT_THROW(arena.Add("b", {1}), std::logic_error);
+  EXPECT_THROW(arena.Find("nope"), std::out_of_range);
+}
+
+TEST(ParamArena, CopyValuesRequiresSameLayout) {
+  ParamArena a, b, c;
+  a.Add("w", {4});
+  b.Add("w", {4});
+  c.Add("w", {40});
+  a.Allocate();
+  b.Allocate();
+  c.Allocate();
+  a.data()[3] = 2.5f;
+  b.CopyValuesFrom(a);
+  EXPECT_EQ(b.data()[3], 2.5f);
+  EXPECT_THROW(c.CopyValuesFrom(a), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace bsac::kernels
