@@ -21,7 +21,7 @@ enable_testing()
 
 add_subdirectory(kernels)
 add_subdirectory(vecenv)
-#add_subdirectory(algo)
+add_subdirectory(algo)
 #add_subdirectory(io)
 add_subdirectory(engine)
 if(BSAC_BUILD_TESTS)

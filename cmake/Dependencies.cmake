@@ -13,20 +13,23 @@ find_package(mujoco 2.2.2 QUIET)
 bsac_require(mujoco_FOUND "MuJoCo 2.2.2" "libmujoco-dev libqhull-dev")
 find_package(Eigen3 3.4 QUIET NO_MODULE)
 bsac_require(Eigen3_FOUND "Eigen 3.4" "libeigen3-dev")
-# OpenBLAS, serial build: our kernels call its single-threaded GEMM from our own oneTBB shards.
-# Linked by full path, so the build's RUNPATH picks the serial library over the system-wide
-# libopenblas.so.0 alternative (which may be the pthread build).
-find_path(BSAC_OPENBLAS_INCLUDE cblas.h
-          PATHS /usr/include/x86_64-linux-gnu/openblas-serial NO_DEFAULT_PATH)
-find_library(BSAC_OPENBLAS_LIBRARY openblas
-             PATHS /usr/lib/x86_64-linux-gnu/openblas-serial NO_DEFAULT_PATH)
-if(BSAC_OPENBLAS_INCLUDE AND BSAC_OPENBLAS_LIBRARY)
+# OpenBLAS, pthread build, held to one thread (kernels/gemm.cc): our kernels call its GEMM
+# from our own oneTBB shards. Not the serial build: Debian's serial libopenblas is built without
+# locking and corrupts results when two threads call SGEMM at once (seen here: 5-82 wrong
+# products in 40000 concurrent calls; the pthread build: none).
+# Linked by full path, so the build's RUNPATH picks this library over whatever the system-wide
+# libopenblas.so.0 alternative points to.
+find_path(BSAC_OPENBLAS_PTHREAD_INCLUDE cblas.h
+          PATHS /usr/include/x86_64-linux-gnu/openblas-pthread NO_DEFAULT_PATH)
+find_library(BSAC_OPENBLAS_PTHREAD_LIBRARY openblas
+             PATHS /usr/lib/x86_64-linux-gnu/openblas-pthread NO_DEFAULT_PATH)
+if(BSAC_OPENBLAS_PTHREAD_INCLUDE AND BSAC_OPENBLAS_PTHREAD_LIBRARY)
   set(BSAC_OPENBLAS_FOUND TRUE)
   add_library(bsac_openblas INTERFACE)
-  target_include_directories(bsac_openblas SYSTEM INTERFACE ${BSAC_OPENBLAS_INCLUDE})
-  target_link_libraries(bsac_openblas INTERFACE ${BSAC_OPENBLAS_LIBRARY})
+  target_include_directories(bsac_openblas SYSTEM INTERFACE ${BSAC_OPENBLAS_PTHREAD_INCLUDE})
+  target_link_libraries(bsac_openblas INTERFACE ${BSAC_OPENBLAS_PTHREAD_LIBRARY})
 endif()
-bsac_require(BSAC_OPENBLAS_FOUND "OpenBLAS (serial build)" "libopenblas-serial-dev")
+bsac_require(BSAC_OPENBLAS_FOUND "OpenBLAS (pthread build)" "libopenblas-pthread-dev")
 find_package(TBB 2021 QUIET)
 bsac_require(TBB_FOUND "oneTBB 2021" "libtbb-dev")
 find_package(HDF5 1.10 QUIET COMPONENTS C)

@@ -2,6 +2,10 @@
 
 #include <Eigen/Core>
 
+#if defined(__AVX512F__)
+#include <immintrin.h>
+#endif
+
 #include "kernels/gemm.h"
 
 namespace bsac::kernels {
@@ -21,15 +25,51 @@ void InitWithBias(float* y, const float* b, int n, int batch) {
   }
 }
 
+#if defined(__AVX512F__)
+// 8 floats at p widened to double. (A vector conversion, not _mm512_cvtps_pd: GCC 12 warns on
+// that intrinsic's undefined operand.)
+__m512d Widen(const float* p) {
+  using Float8 = float __attribute__((vector_size(32)));
+  using Double8 = double __attribute__((vector_size(64)));
+  return static_cast<__m512d>(
+      __builtin_convertvector(static_cast<Float8>(_mm256_loadu_ps(p)), Double8));
+}
+#endif
+
 }  // namespace
 
 void AddRowSums(float* db, const float* dy, int n, int batch) {
+#if defined(__AVX512F__)
+  // Widen 8 floats at a time to double, 4 accumulator chains: about 5x Eigen's cast().sum(),
+  // which was 10-20% of a 256 x 256 backward at batch >= 1024.
+  for (int i = 0; i < n; ++i) {
+    const float* row = dy + static_cast<ptrdiff_t>(i) * batch;
+    __m512d c0 = _mm512_setzero_pd(), c1 = c0, c2 = c0, c3 = c0;
+    int s = 0;
+    for (; s + 32 <= batch; s += 32) {
+      c0 = _mm512_add_pd(c0, Widen(row + s));
+      c1 = _mm512_add_pd(c1, Widen(row + s + 8));
+      c2 = _mm512_add_pd(c2, Widen(row + s + 16));
+      c3 = _mm512_add_pd(c3, Widen(row + s + 24));
+    }
+    for (; s + 8 <= batch; s += 8) {
+      c0 = _mm512_add_pd(c0, Widen(row + s));
+    }
+    alignas(64) double lanes[8];
+    _mm512_store_pd(lanes, _mm512_add_pd(_mm512_add_pd(c0, c1), _mm512_add_pd(c2, c3)));
+    double sum = 0.0;
+    for (double v : lanes) sum += v;
+    for (; s < batch; ++s) sum += row[s];
+    db[i] += static_cast<float>(sum);
+  }
+#else
   for (int i = 0; i < n; ++i) {
     db[i] += static_cast<float>(
         Eigen::Map<const Eigen::VectorXf>(dy + static_cast<ptrdiff_t>(i) * batch, batch)
             .cast<double>()
             .sum());
   }
+#endif
 }
 
 void DenseForward(float* y, const float* w, const float* b, const float* x, int n, int k, int batch,
@@ -50,6 +90,10 @@ void DenseBackward(float* dx, float* dw, float* db, const float* dy, const float
     Gemm(Trans::kYes, Trans::kNo, k, batch, n, 1.0f, w, k, dy, batch, accumulate_dx ? 1.0f : 0.0f,
          dx, batch);
   }
+}
+
+void DenseBackwardInput(float* dx, const float* dy, const float* w, int n, int k, int batch) {
+  Gemm(Trans::kYes, Trans::kNo, k, batch, n, 1.0f, w, k, dy, batch, 0.0f, dx, batch);
 }
 
 void StateProjectionForward(float* y, const float* w, const float* b, const float* obs, int m,

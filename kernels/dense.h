@@ -25,6 +25,10 @@ void DenseForward(float* y, const float* w, const float* b, const float* x, int 
 void DenseBackward(float* dx, float* dw, float* db, const float* dy, const float* w,
                    const float* x, int n, int k, int batch, bool accumulate_dx = false);
 
+// dx[K x B] = w^T dy only, for gradients that pass through a layer whose parameters are held
+// fixed (the critic inside the actor loss).
+void DenseBackwardInput(float* dx, const float* dy, const float* w, int n, int k, int batch);
+
 // The fused state projection: the state part of the first layer of every node at once.
 // y[M x B] = w[M x O] obs^T + b[M], obs batch-major [B x O]; M = sum of the nodes' widths.
 void StateProjectionForward(float* y, const float* w, const float* b, const float* obs, int m,

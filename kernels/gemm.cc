@@ -2,6 +2,10 @@
 
 #include <cblas.h>
 
+#if defined(__AVX512F__)
+#include <immintrin.h>
+#endif
+
 #include <mutex>
 
 namespace bsac::kernels {
@@ -14,6 +18,110 @@ void EnsureSingleThreaded() {
 
 CBLAS_TRANSPOSE ToCblas(Trans t) { return t == Trans::kYes ? CblasTrans : CblasNoTrans; }
 
+#if defined(__AVX512F__)
+// Lanes 0-7 plus lanes 8-15. (Vector shuffles, not the cast/extract intrinsics: GCC 12 warns on
+// their undefined operand.)
+__m256 HalfSum(__m512 v) {
+  const __m256 lo = __builtin_shufflevector(v, v, 0, 1, 2, 3, 4, 5, 6, 7);
+  const __m256 hi = __builtin_shufflevector(v, v, 8, 9, 10, 11, 12, 13, 14, 15);
+  return _mm256_add_ps(lo, hi);
+}
+
+float Sum(__m512 v) {
+  const __m256 h = HalfSum(v);
+  const __m128 q = _mm_add_ps(_mm256_castps256_ps128(h), _mm256_extractf128_ps(h, 1));
+  const __m128 d = _mm_hadd_ps(q, q);
+  return _mm_cvtss_f32(_mm_hadd_ps(d, d));
+}
+
+// The batch-1 product: y[i * incy] = alpha * (A[m x k] x)[i] + beta * y[i * incy], A row-major
+// with leading dimension lda, x contiguous; k in steps of 16 with a masked tail. About 1.7x
+// cblas_sgemv for 256 x 256 (2.0 vs 3.3 us), see bench/README.md.
+void GemvRowsAvx512(int m, int k, float alpha, const float* a, int lda, const float* x, float beta,
+                    float* y, int incy) {
+  const int k16 = k & ~15;
+  const __mmask16 tail = static_cast<__mmask16>((1u << (k - k16)) - 1u);
+  auto store = [&](int i, float dot) {
+    float& out = y[static_cast<ptrdiff_t>(i) * incy];
+    out = beta == 0.0f ? alpha * dot : alpha * dot + beta * out;
+  };
+  if (k >= 64) {
+    // Long rows: one row at a time, 4 chains along it. A single sequential stream is what the
+    // prefetchers serve best (about L2 bandwidth for 256 x 256, 1.7x the 8-row blocking).
+    for (int i = 0; i < m; ++i) {
+      const float* r = a + static_cast<ptrdiff_t>(i) * lda;
+      __m512 c0 = _mm512_setzero_ps(), c1 = c0, c2 = c0, c3 = c0;
+      int j = 0;
+      for (; j + 64 <= k; j += 64) {
+        c0 = _mm512_fmadd_ps(_mm512_loadu_ps(r + j), _mm512_loadu_ps(x + j), c0);
+        c1 = _mm512_fmadd_ps(_mm512_loadu_ps(r + j + 16), _mm512_loadu_ps(x + j + 16), c1);
+        c2 = _mm512_fmadd_ps(_mm512_loadu_ps(r + j + 32), _mm512_loadu_ps(x + j + 32), c2);
+        c3 = _mm512_fmadd_ps(_mm512_loadu_ps(r + j + 48), _mm512_loadu_ps(x + j + 48), c3);
+      }
+      for (; j + 16 <= k; j += 16) {
+        c0 = _mm512_fmadd_ps(_mm512_loadu_ps(r + j), _mm512_loadu_ps(x + j), c0);
+      }
+      if (tail != 0) {
+        c1 = _mm512_fmadd_ps(_mm512_maskz_loadu_ps(tail, r + k16),
+                             _mm512_maskz_loadu_ps(tail, x + k16), c1);
+      }
+      store(i, Sum(_mm512_add_ps(_mm512_add_ps(c0, c1), _mm512_add_ps(c2, c3))));
+    }
+    return;
+  }
+  // Short rows (the state projection's O = 11, 17; parent actions): 8 rows at a time, so that
+  // one reduction tree serves 8 rows.
+  int i = 0;
+  for (; i + 8 <= m; i += 8) {
+    const float* r = a + static_cast<ptrdiff_t>(i) * lda;
+    __m512 acc[8];
+    for (int q = 0; q < 8; ++q) acc[q] = _mm512_setzero_ps();
+    for (int j = 0; j < k16; j += 16) {
+      const __m512 xv = _mm512_loadu_ps(x + j);
+      for (int q = 0; q < 8; ++q) {
+        acc[q] =
+            _mm512_fmadd_ps(_mm512_loadu_ps(r + static_cast<ptrdiff_t>(q) * lda + j), xv, acc[q]);
+      }
+    }
+    if (tail != 0) {
+      const __m512 xv = _mm512_maskz_loadu_ps(tail, x + k16);
+      for (int q = 0; q < 8; ++q) {
+        acc[q] = _mm512_fmadd_ps(
+            _mm512_maskz_loadu_ps(tail, r + static_cast<ptrdiff_t>(q) * lda + k16), xv, acc[q]);
+      }
+    }
+    // Reduce the 8 accumulators to 8 sums: halve to 256 bits, then a hadd tree.
+    __m256 h[8];
+    for (int q = 0; q < 8; ++q) h[q] = HalfSum(acc[q]);
+    const __m256 h0123 = _mm256_hadd_ps(_mm256_hadd_ps(h[0], h[1]), _mm256_hadd_ps(h[2], h[3]));
+    const __m256 h4567 = _mm256_hadd_ps(_mm256_hadd_ps(h[4], h[5]), _mm256_hadd_ps(h[6], h[7]));
+    const __m256 sums = _mm256_add_ps(_mm256_permute2f128_ps(h0123, h4567, 0x20),
+                                      _mm256_permute2f128_ps(h0123, h4567, 0x31));
+    if (incy == 1 && beta != 0.0f) {
+      _mm256_storeu_ps(
+          y + i, _mm256_fmadd_ps(_mm256_set1_ps(alpha), sums,
+                                 _mm256_mul_ps(_mm256_set1_ps(beta), _mm256_loadu_ps(y + i))));
+    } else {
+      alignas(32) float lanes[8];
+      _mm256_store_ps(lanes, sums);
+      for (int q = 0; q < 8; ++q) store(i + q, lanes[q]);
+    }
+  }
+  for (; i < m; ++i) {
+    const float* r = a + static_cast<ptrdiff_t>(i) * lda;
+    __m512 acc = _mm512_setzero_ps();
+    for (int j = 0; j < k16; j += 16) {
+      acc = _mm512_fmadd_ps(_mm512_loadu_ps(r + j), _mm512_loadu_ps(x + j), acc);
+    }
+    if (tail != 0) {
+      acc = _mm512_fmadd_ps(_mm512_maskz_loadu_ps(tail, r + k16),
+                            _mm512_maskz_loadu_ps(tail, x + k16), acc);
+    }
+    store(i, Sum(acc));
+  }
+}
+#endif
+
 }  // namespace
 
 void Gemm(Trans trans_a, Trans trans_b, int m, int n, int k, float alpha, const float* a,
@@ -22,6 +130,13 @@ void Gemm(Trans trans_a, Trans trans_b, int m, int n, int k, float alpha, const 
   EnsureSingleThreaded();
   if (n == 1) {
     // A matrix-vector product: SGEMV avoids SGEMM's packing overhead at batch 1.
+#if defined(__AVX512F__)
+    const int incx = trans_b == Trans::kNo ? ldb : 1;
+    if (trans_a == Trans::kNo && incx == 1) {
+      GemvRowsAvx512(m, k, alpha, a, lda, b, beta, c, ldc);
+      return;
+    }
+#endif
     const int rows = trans_a == Trans::kNo ? m : k;
     const int cols = trans_a == Trans::kNo ? k : m;
     cblas_sgemv(CblasRowMajor, ToCblas(trans_a), rows, cols, alpha, a, lda, b,

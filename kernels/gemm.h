@@ -1,7 +1,8 @@
 // Matrix products for the kernels: C = alpha * op(A) op(B) + beta * C on row-major float32.
 //
 // The fast path is OpenBLAS's single-threaded SGEMM (our oneTBB shards provide the threads);
-// GemmReference is the plain triple loop it is tested against.
+// GemmReference is the plain triple loop it is tested against. Safe to call from several threads
+// at once (the tests check it).
 #pragma once
 
 #include <cstdint>

@@ -23,6 +23,7 @@ endfunction()
 # One list per room, so that the rooms' tests can be added to independently.
 add_subdirectory(kernels)
 add_subdirectory(vecenv)
+add_subdirectory(algo)
 add_subdirectory(engine)
 
 # Debian's interpreter, which sees Debian's python3-numpy and python3-h5py.

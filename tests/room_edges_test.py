@@ -16,7 +16,7 @@ ROOMS = {"kernels", "vecenv", "algo", "io", "engine"}
 ALLOWED = {
     "kernels": {"Eigen3::Eigen", "bsac_openblas"},
     "vecenv": {"mujoco::mujoco", "TBB::tbb"},
-    "algo": {"kernels", "TBB::tbb"},
+    "algo": {"kernels", "TBB::tbb", "tomlplusplus::tomlplusplus"},
     "io": {"kernels", "hdf5::hdf5", "HDF5::HDF5"},
     "engine": {"kernels", "vecenv", "algo", "io"},  # and any external package
 }

@@ -2,6 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <atomic>
+#include <cstring>
+#include <thread>
 #include <tuple>
 
 #include "tests/support/numeric.h"
@@ -42,6 +45,33 @@ TEST(Gemm, BetaZeroOverwrites) {
   GemmReference(Trans::kNo, Trans::kNo, 4, 3, 5, 1.0f, a.data(), 5, b.data(), 3, 0.0f,
                 c_ref.data(), 3);
   EXPECT_LE(WorstRatio(c.data(), c_ref.data(), 12, 1e-6, 1e-6), 1.0);
+}
+
+}  // namespace
+}  // namespace bsac::kernels
+
+namespace bsac::kernels {
+namespace {
+
+// Gemm is called from several oneTBB threads at once. (Debian's serial OpenBLAS fails this:
+// its buffers are shared without locking.)
+TEST(Gemm, ConcurrentCallsGiveTheSingleThreadedResult) {
+  const int m = 256, n = 32, k = 256;
+  const auto a = bsac::testing::RandomFloats(m * k, 1), b = bsac::testing::RandomFloats(k * n, 2);
+  std::vector<float> expected(m * n);
+  Gemm(Trans::kNo, Trans::kNo, m, n, k, 1.0f, a.data(), k, b.data(), n, 0.0f, expected.data(), n);
+  std::atomic<int> wrong{0};
+  auto work = [&] {
+    std::vector<float> c(m * n);
+    for (int rep = 0; rep < 20000; ++rep) {
+      Gemm(Trans::kNo, Trans::kNo, m, n, k, 1.0f, a.data(), k, b.data(), n, 0.0f, c.data(), n);
+      wrong += std::memcmp(c.data(), expected.data(), c.size() * sizeof(float)) != 0;
+    }
+  };
+  std::thread t1(work), t2(work);
+  t1.join();
+  t2.join();
+  EXPECT_EQ(wrong.load(), 0);
 }
 
 }  // namespace

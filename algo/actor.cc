@@ -1,0 +1,269 @@
+#include "algo/actor.h"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+#include "kernels/activation.h"
+#include "kernels/dense.h"
+#include "kernels/rng.h"
+
+namespace bsac::algo {
+namespace {
+
+// Fills a tensor with U(-bound, bound) from its own stream, bound = 1 / sqrt(fan_in).
+void UniformInit(kernels::ParamArena& arena, int index, int fan_in, uint64_t seed) {
+  const auto& view = arena.views()[index];
+  const float bound = 1.0f / std::sqrt(static_cast<float>(fan_in));
+  kernels::FillUniform(arena.Param(index), view.size, -bound, bound, seed, 1000 + index);
+}
+
+}  // namespace
+
+DagActor::DagActor(BsnSpec spec, int obs_size, std::vector<float> action_scale,
+                   ActorConfig config)
+    : spec_(std::move(spec)), obs_size_(obs_size), config_(config) {
+  if (config_.hidden <= 0 || config_.hidden % 16 != 0) {
+    throw std::invalid_argument("actor hidden width must be a positive multiple of 16, got " +
+                                std::to_string(config_.hidden));
+  }
+  if (static_cast<int>(action_scale.size()) != spec_.action_size()) {
+    throw std::invalid_argument("actor: " + std::to_string(action_scale.size()) +
+                                " action scales for " + std::to_string(spec_.action_size()) +
+                                " actions");
+  }
+  for (float s : action_scale) log_scale_.push_back(std::log(s));
+  order_ = spec_.order();
+  nodes_.resize(spec_.num_nodes());
+  int row = 0;
+  for (int k = 0; k < spec_.num_nodes(); ++k) {
+    Node& n = nodes_[order_[k]];
+    n.position = k;
+    n.seg_row = row;
+    n.actions = static_cast<int>(spec_.node(order_[k]).actions.size());
+    row += n.actions;
+  }
+  seg_log_scale_.assign(spec_.num_nodes(), 0.0f);
+  for (int i = 0; i < spec_.num_nodes(); ++i) {
+    Node& n = nodes_[i];
+    for (int a : spec_.node(i).actions) seg_log_scale_[i] += log_scale_[a];
+    for (int p : spec_.parent_ids(i)) {
+      for (int j = 0; j < nodes_[p].actions; ++j) n.parent_rows.push_back(nodes_[p].seg_row + j);
+    }
+    n.parent_size = static_cast<int>(n.parent_rows.size());
+    max_parent_ = std::max(max_parent_, n.parent_size);
+  }
+  for (int k = 0; k < spec_.num_nodes();) {
+    Depth d{k, 0};
+    while (k < spec_.num_nodes() && spec_.depth(order_[k]) == spec_.depth(order_[d.first])) {
+      ++d.count;
+      ++k;
+    }
+    depths_.push_back(d);
+  }
+}
+
+void DagActor::Declare(kernels::ParamArena& arena, const std::string& prefix) const {
+  const int h = config_.hidden, m = spec_.num_nodes();
+  // State rows of every node's first layer, in evaluation order: one GEMM for all nodes.
+  arena.Add(prefix + "state_projection/weight", {m * h, obs_size_});
+  arena.Add(prefix + "state_projection/bias", {m * h});
+  for (int i : order_) {
+    if (nodes_[i].parent_size > 0) {
+      arena.Add(prefix + spec_.node(i).name + "/layer0_parents/weight", {h, nodes_[i].parent_size});
+    }
+  }
+  // Hidden layers in evaluation order, weights then biases, so that the nodes of one depth are
+  // contiguous [G x H x H] and [G x H] blocks for the grouped kernels.
+  for (int i : order_) arena.Add(prefix + spec_.node(i).name + "/layer1/weight", {h, h});
+  for (int i : order_) arena.Add(prefix + spec_.node(i).name + "/layer1/bias", {h});
+  for (int i : order_) {
+    arena.Add(prefix + spec_.node(i).name + "/head/weight", {2 * nodes_[i].actions, h});
+    arena.Add(prefix + spec_.node(i).name + "/head/bias", {2 * nodes_[i].actions});
+  }
+}
+
+void DagActor::Bind(const kernels::ParamArena& arena, const std::string& prefix) {
+  const auto offset = [&](const std::string& name) {
+    return arena.views()[arena.Find(prefix + name)].offset;
+  };
+  w_state_ = offset("state_projection/weight");
+  b_state_ = offset("state_projection/bias");
+  const int64_t hh = int64_t{config_.hidden} * config_.hidden;
+  for (int i : order_) {
+    Node& n = nodes_[i];
+    const std::string& name = spec_.node(i).name;
+    if (n.parent_size > 0) n.w_parent = offset(name + "/layer0_parents/weight");
+    n.w1 = offset(name + "/layer1/weight");
+    n.b1 = offset(name + "/layer1/bias");
+    n.w_head = offset(name + "/head/weight");
+    n.b_head = offset(name + "/head/bias");
+  }
+  for (const Depth& d : depths_) {
+    const Node& first = nodes_[order_[d.first]];
+    for (int k = 1; k < d.count; ++k) {
+      const Node& n = nodes_[order_[d.first + k]];
+      if (n.w1 != first.w1 + k * hh || n.b1 != first.b1 + int64_t{k} * config_.hidden) {
+        throw std::logic_error("actor: the hidden layers of one depth are not contiguous");
+      }
+    }
+  }
+}
+
+void DagActor::Initialize(kernels::ParamArena& arena, uint64_t seed) const {
+  // Fan-in of a node's first layer is its whole input, obs + parent actions, as one nn.Linear.
+  const int h = config_.hidden;
+  std::vector<int> first_fan(spec_.num_nodes());
+  for (int i = 0; i < spec_.num_nodes(); ++i) first_fan[i] = obs_size_ + nodes_[i].parent_size;
+  for (int index = 0; index < static_cast<int>(arena.views().size()); ++index) {
+    const auto& view = arena.views()[index];
+    const int64_t off = view.offset;
+    if (off == w_state_ || off == b_state_) {
+      // Rows of node k use node k's fan-in.
+      const int cols = off == w_state_ ? obs_size_ : 1;
+      for (int k = 0; k < spec_.num_nodes(); ++k) {
+        const float bound = 1.0f / std::sqrt(static_cast<float>(first_fan[order_[k]]));
+        kernels::FillUniform(arena.Param(index) + int64_t{k} * h * cols, int64_t{h} * cols, -bound,
+                             bound, seed, 1000 + index * 64 + k);
+      }
+      continue;
+    }
+    for (int i = 0; i < spec_.num_nodes(); ++i) {
+      const Node& n = nodes_[i];
+      if (off == n.w_parent) UniformInit(arena, index, first_fan[i], seed);
+      if (off == n.w1 || off == n.b1 || off == n.w_head || off == n.b_head) {
+        UniformInit(arena, index, h, seed);
+      }
+    }
+  }
+}
+
+void DagActor::PrepareWorkspace(Workspace& ws, int batch) const {
+  const size_t b = static_cast<size_t>(batch), mh = size_t(spec_.num_nodes()) * config_.hidden,
+               a = static_cast<size_t>(spec_.action_size());
+  ws.batch = batch;
+  for (auto* v : {&ws.z0, &ws.h0, &ws.z1, &ws.h1, &ws.dz0, &ws.dh, &ws.dz1}) v->assign(mh * b, 0.0f);
+  for (auto* v : {&ws.head, &ws.dhead}) v->assign(2 * a * b, 0.0f);
+  for (auto* v : {&ws.pre_tanh, &ws.seg_action, &ws.action, &ws.dseg_action}) v->assign(a * b, 0.0f);
+  ws.node_log_prob.assign(size_t(spec_.num_nodes()) * b, 0.0f);
+  for (auto* v : {&ws.parent_in, &ws.dparent_in}) v->assign(std::max<size_t>(1, max_parent_) * b, 0.0f);
+}
+
+void DagActor::SegmentsToJoint(float* joint, const float* seg, int batch) const {
+  for (int i = 0; i < spec_.num_nodes(); ++i) {
+    const auto& actions = spec_.node(i).actions;
+    for (size_t j = 0; j < actions.size(); ++j) {
+      std::copy_n(seg + (nodes_[i].seg_row + j) * batch, batch, joint + actions[j] * batch);
+    }
+  }
+}
+
+void DagActor::Forward(const float* params, const float* obs, const float* noise,
+                       Workspace& ws) const {
+  const int b = ws.batch, h = config_.hidden, m = spec_.num_nodes();
+  const int64_t hb = int64_t{h} * b;
+  kernels::StateProjectionForward(ws.z0.data(), params + w_state_, params + b_state_, obs, m * h,
+                                  obs_size_, b);
+  for (const Depth& d : depths_) {
+    for (int k = d.first; k < d.first + d.count; ++k) {
+      const Node& n = nodes_[order_[k]];
+      if (n.parent_size == 0) continue;
+      for (int r = 0; r < n.parent_size; ++r) {
+        std::copy_n(ws.seg_action.data() + n.parent_rows[r] * b, b, ws.parent_in.data() + r * b);
+      }
+      // Z0_n += W_parents,n * (parent actions)
+      kernels::DenseForward(ws.z0.data() + k * hb, params + n.w_parent, nullptr,
+                            ws.parent_in.data(), h, n.parent_size, b, /*accumulate=*/true);
+    }
+    const int64_t begin = d.first * hb, size = d.count * hb;
+    kernels::ReluForward(ws.h0.data() + begin, ws.z0.data() + begin, size);
+    const Node& first = nodes_[order_[d.first]];
+    kernels::DenseForwardGrouped(ws.z1.data() + begin, params + first.w1, params + first.b1,
+                                 ws.h0.data() + begin, d.count, h, h, b);
+    kernels::ReluForward(ws.h1.data() + begin, ws.z1.data() + begin, size);
+    for (int k = d.first; k < d.first + d.count; ++k) {
+      const int i = order_[k];
+      const Node& n = nodes_[i];
+      float* mean = ws.head.data() + 2 * n.seg_row * b;
+      kernels::DenseForward(mean, params + n.w_head, params + n.b_head, ws.h1.data() + k * hb,
+                            2 * n.actions, h, b);
+      float* log_prob = ws.node_log_prob.data() + k * b;
+      kernels::TanhGaussianForward(ws.seg_action.data() + n.seg_row * b,
+                                   ws.pre_tanh.data() + n.seg_row * b, log_prob, mean,
+                                   mean + n.actions * b,
+                                   noise == nullptr ? nullptr : noise + n.seg_row * b, n.actions,
+                                   b, config_.log_std);
+      // log p of the env action center + scale * a: minus log|scale| per dimension.
+      for (int s = 0; s < b; ++s) log_prob[s] -= seg_log_scale_[i];
+    }
+  }
+  SegmentsToJoint(ws.action.data(), ws.seg_action.data(), b);
+}
+
+void DagActor::Backward(const float* params, float* grads, const float* obs, const float* noise,
+                        const float* d_action, const float* d_log_prob, Workspace& ws) const {
+  const int b = ws.batch, h = config_.hidden, m = spec_.num_nodes();
+  const int64_t hb = int64_t{h} * b;
+  std::fill(ws.dseg_action.begin(), ws.dseg_action.end(), 0.0f);
+  if (d_action != nullptr) {
+    for (int i = 0; i < m; ++i) {
+      const auto& actions = spec_.node(i).actions;
+      for (size_t j = 0; j < actions.size(); ++j) {
+        std::copy_n(d_action + actions[j] * b, b,
+                    ws.dseg_action.data() + (nodes_[i].seg_row + j) * b);
+      }
+    }
+  }
+  for (auto d = depths_.rbegin(); d != depths_.rend(); ++d) {
+    // Children (deeper) are done, so each node's d action holds every path through it.
+    for (int k = d->first; k < d->first + d->count; ++k) {
+      const Node& n = nodes_[order_[k]];
+      const float* mean = ws.head.data() + 2 * n.seg_row * b;
+      float* dmean = ws.dhead.data() + 2 * n.seg_row * b;
+      kernels::TanhGaussianBackward(dmean, dmean + n.actions * b,
+                                    ws.dseg_action.data() + n.seg_row * b,
+                                    d_log_prob == nullptr ? nullptr : d_log_prob + k * b,
+                                    ws.seg_action.data() + n.seg_row * b, mean + n.actions * b,
+                                    noise == nullptr ? nullptr : noise + n.seg_row * b, n.actions,
+                                    b, config_.log_std);
+      kernels::DenseBackward(ws.dh.data() + k * hb, grads + n.w_head, grads + n.b_head, dmean,
+                             params + n.w_head, ws.h1.data() + k * hb, 2 * n.actions, h, b);
+    }
+    const int64_t begin = d->first * hb, size = d->count * hb;
+    kernels::ReluBackward(ws.dz1.data() + begin, ws.dh.data() + begin, ws.h1.data() + begin, size);
+    const Node& first = nodes_[order_[d->first]];
+    kernels::DenseBackwardGrouped(ws.dh.data() + begin, grads + first.w1, grads + first.b1,
+                                  ws.dz1.data() + begin, params + first.w1, ws.h0.data() + begin,
+                                  d->count, h, h, b);
+    kernels::ReluBackward(ws.dz0.data() + begin, ws.dh.data() + begin, ws.h0.data() + begin, size);
+    for (int k = d->first; k < d->first + d->count; ++k) {
+      const Node& n = nodes_[order_[k]];
+      if (n.parent_size == 0) continue;
+      for (int r = 0; r < n.parent_size; ++r) {
+        std::copy_n(ws.seg_action.data() + n.parent_rows[r] * b, b, ws.parent_in.data() + r * b);
+      }
+      kernels::DenseBackward(ws.dparent_in.data(), grads + n.w_parent, nullptr,
+                             ws.dz0.data() + k * hb, params + n.w_parent, ws.parent_in.data(), h,
+                             n.parent_size, b);
+      // The gradient reaches the parents through their sampled actions.
+      for (int r = 0; r < n.parent_size; ++r) {
+        float* dst = ws.dseg_action.data() + n.parent_rows[r] * b;
+        const float* src = ws.dparent_in.data() + r * b;
+        for (int s = 0; s < b; ++s) dst[s] += src[s];
+      }
+    }
+  }
+  kernels::StateProjectionBackward(grads + w_state_, grads + b_state_, ws.dz0.data(), obs, m * h,
+                                   obs_size_, b);
+}
+
+double DagActor::ForwardFlopsPerSample() const {
+  const double h = config_.hidden;
+  double macs = 0;
+  for (const Node& n : nodes_) {
+    macs += h * (obs_size_ + n.parent_size) + h * h + 2.0 * n.actions * h;
+  }
+  return 2 * macs;
+}
+
+}  // namespace bsac::algo

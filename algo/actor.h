@@ -1,0 +1,110 @@
+// The DAG actor: one tanh-Gaussian MLP per BSN node, evaluated depth by depth.
+//
+// Data flow (B = batch, O = obs size, H = hidden width, m = nodes, A = actions):
+//   obs[B x O] -> fused state projection Z0[m*H x B] (first layer, state part, all nodes)
+//   for each depth: Z0_n += W_parents,n * parent actions; ReLU; grouped H x H layer; ReLU;
+//                   head_n -> (mean, log_std)[2 A_n x B] -> tanh-Gaussian -> a_n, log p_n
+//   node actions -> joint action[A x B] (tanh space, env index order)
+// Backward runs the depths in reverse; a child's gradient with respect to its parents' actions
+// flows into the parents through their reparameterised samples.
+//
+// Per-node arrays ("segments") are stacked in evaluation order: node n's rows start at
+// seg_row(n). Layout is feature-major as in kernels/dense.h.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "algo/bsn.h"
+#include "kernels/param_arena.h"
+#include "kernels/tanh_gaussian.h"
+
+namespace bsac::algo {
+
+struct ActorConfig {
+  int hidden = 256;                   // width of both hidden layers, a multiple of 16
+  kernels::LogStdBounds log_std{};    // clamp of the raw log-std
+};
+
+class DagActor {
+ public:
+  // Per-batch buffers; one per shard, reused across updates (no allocation per update).
+  struct Workspace {
+    int batch = 0;
+    std::vector<float> z0, h0, z1, h1;         // [m*H x B]
+    std::vector<float> head;                   // [2A x B], node segments of 2 A_n rows
+    std::vector<float> pre_tanh, seg_action;   // [A x B], node segments
+    std::vector<float> node_log_prob;          // [m x B], evaluation order
+    std::vector<float> parent_in;              // [max P x B]
+    std::vector<float> action;                 // [A x B], joint, env index order
+    // Gradients.
+    std::vector<float> dz0, dh, dz1;           // [m*H x B]
+    std::vector<float> dhead;                  // [2A x B]
+    std::vector<float> dseg_action;            // [A x B], node segments
+    std::vector<float> dparent_in;             // [max P x B]
+  };
+
+  DagActor() = default;
+  // action_scale[A]: half the range of each action (the env action is center + scale * a).
+  DagActor(BsnSpec spec, int obs_size, std::vector<float> action_scale, ActorConfig config);
+
+  // Declares this actor's tensors in `arena` under `prefix` ("actor/...").
+  void Declare(kernels::ParamArena& arena, const std::string& prefix) const;
+  // Resolves the tensors after arena.Allocate(); checks the grouped layers are contiguous.
+  void Bind(const kernels::ParamArena& arena, const std::string& prefix);
+  // PyTorch's nn.Linear initialisation, U(-1/sqrt(fan_in), 1/sqrt(fan_in)), from (seed, tensor).
+  void Initialize(kernels::ParamArena& arena, uint64_t seed) const;
+
+  void PrepareWorkspace(Workspace& ws, int batch) const;
+
+  // Samples actions for obs[B x O] (batch-major) with noise[A x B] in node-segment layout, or
+  // the deterministic action tanh(mean) when noise is null. Leaves ws.action, per-node log-probs
+  // (log-Jacobian of the action scale included) and all intermediates in `ws`.
+  void Forward(const float* params, const float* obs, const float* noise, Workspace& ws) const;
+
+  // Accumulates parameter gradients into grads (same layout as params) from
+  // d_action[A x B] (joint, env order; may be null) and d_log_prob[m x B] (evaluation order;
+  // may be null), after Forward with the same obs and noise. ws.dseg_action is overwritten.
+  void Backward(const float* params, float* grads, const float* obs, const float* noise,
+                const float* d_action, const float* d_log_prob, Workspace& ws) const;
+
+  const BsnSpec& spec() const { return spec_; }
+  int obs_size() const { return obs_size_; }
+  int action_size() const { return spec_.action_size(); }
+  int hidden() const { return config_.hidden; }
+  const ActorConfig& config() const { return config_; }
+  // Row of node i's segment in node-segment arrays, and the node at evaluation position k.
+  int seg_row(int node) const { return nodes_[node].seg_row; }
+  int eval_position(int node) const { return nodes_[node].position; }
+  // Copies a [A x B] node-segment array into joint env index order.
+  void SegmentsToJoint(float* joint, const float* seg, int batch) const;
+  // Multiply-adds of one forward at batch 1 (for GFLOP/s figures).
+  double ForwardFlopsPerSample() const;
+
+ private:
+  struct Node {
+    int position = 0;   // in evaluation order
+    int seg_row = 0;    // first row of its action segment
+    int actions = 0;    // A_n
+    int parent_size = 0;
+    std::vector<int> parent_rows;  // segment rows of its parent actions, in input order
+    // Offsets into the arena (floats).
+    int64_t w_parent = -1, w1 = 0, b1 = 0, w_head = 0, b_head = 0;
+  };
+  struct Depth {
+    int first = 0, count = 0;  // evaluation positions [first, first + count)
+  };
+
+  BsnSpec spec_;
+  int obs_size_ = 0;
+  ActorConfig config_;
+  std::vector<float> log_scale_;      // [A] in env index order
+  std::vector<float> seg_log_scale_;  // sum of log scale per node
+  std::vector<Node> nodes_;           // by node index
+  std::vector<int> order_;            // node index at each evaluation position
+  std::vector<Depth> depths_;
+  int64_t w_state_ = 0, b_state_ = 0;
+  int max_parent_ = 0;
+};
+
+}  // namespace bsac::algo

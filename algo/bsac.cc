@@ -1,0 +1,316 @@
+#include "algo/bsac.h"
+
+#include <oneapi/tbb/parallel_for.h>
+#include <oneapi/tbb/task_arena.h>
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+#include "kernels/loss.h"
+#include "kernels/rng.h"
+
+namespace bsac::algo {
+namespace {
+
+// Noise streams of one update: (update, purpose, segment row), each row's element b drawn at
+// the global sample index b, so that no draw depends on the shard split.
+enum Purpose : uint64_t { kNextAction = 0, kPolicyAction = 1 };
+constexpr uint64_t kRowsPerPurpose = 1024;
+
+void FillNoise(float* noise, int rows, int begin, int size, uint64_t seed, uint64_t update,
+               Purpose purpose) {
+  for (int r = 0; r < rows; ++r) {
+    kernels::FillNormal(noise + int64_t{r} * size, size, seed,
+                        (update * 2 + purpose) * kRowsPerPurpose + r, begin);
+  }
+}
+
+// dst[rows x size] = columns [begin, begin + size) of src[rows x batch].
+void CopyColumns(float* dst, const float* src, int rows, int batch, int begin, int size) {
+  for (int r = 0; r < rows; ++r) {
+    std::copy_n(src + int64_t{r} * batch + begin, size, dst + int64_t{r} * size);
+  }
+}
+
+}  // namespace
+
+EntropyWeighting ParseEntropyWeighting(const std::string& name) {
+  if (name == "mean") return EntropyWeighting::kMean;
+  if (name == "sum") return EntropyWeighting::kSum;
+  if (name == "per-node") return EntropyWeighting::kPerNode;
+  throw std::invalid_argument("unknown entropy weighting '" + name +
+                              "' (known: mean, sum, per-node)");
+}
+
+std::string ToString(EntropyWeighting weighting) {
+  switch (weighting) {
+    case EntropyWeighting::kMean: return "mean";
+    case EntropyWeighting::kSum: return "sum";
+    case EntropyWeighting::kPerNode: return "per-node";
+  }
+  return "?";
+}
+
+struct BsacLearner::Shard {
+  DagActor::Workspace actor_ws, next_ws;
+  TwinCritic::Workspace critic_ws, target_ws;
+  std::vector<float> noise, next_noise;       // [A x b], node-segment rows
+  std::vector<float> batch_action;            // [A x b], this shard's replayed actions
+  std::vector<float> target;                  // y [b]
+  std::vector<float> d_log_prob;              // [m x b]
+  std::vector<float> actor_grad, critic_grad;
+  // Partial sums of this shard (double), reduced in shard order.
+  double critic_loss = 0, actor_loss = 0, q_sum = 0;
+  std::vector<double> log_prob_sum;           // per evaluation position
+};
+
+struct BsacLearner::Arena {
+  explicit Arena(int threads) : arena(threads) {}
+  tbb::task_arena arena;
+};
+
+BsacLearner::BsacLearner(BsnSpec spec, int obs_size, std::vector<float> action_scale,
+                         BsacConfig config, int threads)
+    : config_(config),
+      actor_(std::move(spec), obs_size, std::move(action_scale),
+             ActorConfig{config.hidden, config.log_std}),
+      critic_(obs_size, actor_.action_size(), config.hidden),
+      arena_(std::make_unique<Arena>(std::max(1, threads))) {
+  if (config_.shard_size <= 0) throw std::invalid_argument("shard size must be positive");
+  actor_.Declare(actor_params_, "actor/");
+  actor_params_.Allocate();
+  actor_.Bind(actor_params_, "actor/");
+  actor_.Initialize(actor_params_, config_.seed);
+  for (auto* arena : {&critic_params_, &critic_target_params_}) {
+    critic_.Declare(*arena, "critic/");
+    arena->Allocate();
+  }
+  critic_.Bind(critic_params_, "critic/");
+  critic_.Initialize(critic_params_, config_.seed);
+  critic_target_params_.CopyValuesFrom(critic_params_);
+
+  const BsnSpec& s = actor_.spec();
+  const int temperatures = config_.weighting == EntropyWeighting::kPerNode ? s.num_nodes() : 1;
+  log_alpha_.assign(temperatures, static_cast<float>(std::log(config_.initial_alpha)));
+  if (config_.weighting == EntropyWeighting::kPerNode) {
+    for (int k = 0; k < s.num_nodes(); ++k) {
+      target_entropy_.push_back(-static_cast<float>(s.node(s.order()[k]).actions.size()));
+    }
+  } else {
+    target_entropy_.push_back(-static_cast<float>(s.action_size()));
+  }
+  const auto adam = [&](double lr) {
+    return kernels::AdamConfig{lr, 0.9, 0.999, 1e-8, config_.max_grad_norm};
+  };
+  actor_opt_ = kernels::Adam(actor_params_.size(), adam(config_.actor_lr));
+  critic_opt_ = kernels::Adam(critic_params_.size(), adam(config_.critic_lr));
+  alpha_opt_ = kernels::Adam(temperatures, kernels::AdamConfig{config_.alpha_lr});
+}
+
+BsacLearner::~BsacLearner() = default;
+
+std::vector<float> BsacLearner::EntropyWeights() const {
+  const int m = actor_.spec().num_nodes();
+  std::vector<float> c(m);
+  for (int k = 0; k < m; ++k) {
+    switch (config_.weighting) {
+      case EntropyWeighting::kMean: c[k] = std::exp(log_alpha_[0]) / m; break;
+      case EntropyWeighting::kSum: c[k] = std::exp(log_alpha_[0]); break;
+      case EntropyWeighting::kPerNode: c[k] = std::exp(log_alpha_[k]); break;
+    }
+  }
+  return c;
+}
+
+void BsacLearner::RunShards(int batch, const std::function<void(Shard&, int, int)>& fn) {
+  const int count = (batch + config_.shard_size - 1) / config_.shard_size;
+  while (static_cast<int>(shards_.size()) < count) shards_.push_back(std::make_unique<Shard>());
+  const int a = actor_.action_size(), m = actor_.spec().num_nodes();
+  for (int i = 0; i < count; ++i) {
+    Shard& sh = *shards_[i];
+    const int size = std::min(config_.shard_size, batch - i * config_.shard_size);
+    if (sh.actor_ws.batch != size) {
+      actor_.PrepareWorkspace(sh.actor_ws, size);
+      actor_.PrepareWorkspace(sh.next_ws, size);
+      critic_.PrepareWorkspace(sh.critic_ws, size);
+      critic_.PrepareWorkspace(sh.target_ws, size);
+      sh.noise.assign(size_t(a) * size, 0.0f);
+      sh.next_noise.assign(size_t(a) * size, 0.0f);
+      sh.batch_action.assign(size_t(a) * size, 0.0f);
+      sh.target.assign(size, 0.0f);
+      sh.d_log_prob.assign(size_t(m) * size, 0.0f);
+    }
+    if (sh.actor_grad.size() != size_t(actor_params_.size())) {
+      sh.actor_grad.assign(actor_params_.size(), 0.0f);
+      sh.critic_grad.assign(critic_params_.size(), 0.0f);
+    }
+  }
+  arena_->arena.execute([&] {
+    tbb::parallel_for(
+        tbb::blocked_range<int>(0, count, 1),
+        [&](const tbb::blocked_range<int>& r) {
+          for (int i = r.begin(); i != r.end(); ++i) {
+            fn(*shards_[i], i * config_.shard_size,
+               std::min(config_.shard_size, batch - i * config_.shard_size));
+          }
+        },
+        tbb::simple_partitioner());
+  });
+}
+
+void BsacLearner::ReduceGrads(kernels::ParamArena& arena, std::vector<float> Shard::*grads,
+                              int shards) {
+  float* out = arena.grad();
+  const int64_t n = arena.size();
+  std::copy_n((shards_[0].get()->*grads).data(), n, out);
+  for (int i = 1; i < shards; ++i) {
+    const float* g = (shards_[i].get()->*grads).data();
+    for (int64_t j = 0; j < n; ++j) out[j] += g[j];
+  }
+}
+
+UpdateStats BsacLearner::Update(const ReplayBatch& batch, uint64_t update_index,
+                                const UpdateNoise* noise) {
+  const int bsz = batch.batch, a = actor_.action_size(), m = actor_.spec().num_nodes();
+  const int o = actor_.obs_size();
+  const int shards = (bsz + config_.shard_size - 1) / config_.shard_size;
+  const float gamma = static_cast<float>(config_.gamma), inv_b = 1.0f / bsz;
+  const std::vector<float> c = EntropyWeights();
+  const uint64_t seed = config_.seed;
+
+  // Critic: soft Bellman targets from the target critics and fresh next actions.
+  RunShards(bsz, [&](Shard& sh, int begin, int size) {
+    const float* obs = batch.obs.data() + int64_t{begin} * o;
+    const float* next_obs = batch.next_obs.data() + int64_t{begin} * o;
+    if (noise != nullptr) {
+      CopyColumns(sh.next_noise.data(), noise->next_action, a, bsz, begin, size);
+    } else {
+      FillNoise(sh.next_noise.data(), a, begin, size, seed, update_index, kNextAction);
+    }
+    actor_.Forward(actor_params_.data(), next_obs, sh.next_noise.data(), sh.next_ws);
+    critic_.Forward(critic_target_params_.data(), next_obs, sh.next_ws.action.data(),
+                    sh.target_ws);
+    for (int b = 0; b < size; ++b) {
+      float soft_v = std::min(sh.target_ws.q[b], sh.target_ws.q[size + b]);
+      for (int k = 0; k < m; ++k) soft_v -= c[k] * sh.next_ws.node_log_prob[k * size + b];
+      const int g = begin + b;
+      sh.target[b] = batch.reward[g] + gamma * (1.0f - batch.terminated[g]) * soft_v;
+    }
+    // The batch's actions, this shard's columns of the feature-major [A x B].
+    CopyColumns(sh.batch_action.data(), batch.action.data(), a, bsz, begin, size);
+    critic_.Forward(critic_params_.data(), obs, sh.batch_action.data(), sh.critic_ws);
+    sh.critic_loss = 0;
+    sh.q_sum = 0;
+    for (int g = 0; g < 2; ++g) {
+      for (int b = 0; b < size; ++b) {
+        const float diff = sh.critic_ws.q[g * size + b] - sh.target[b];
+        sh.critic_loss += double{diff} * diff;
+        sh.critic_ws.dq[g * size + b] = 2.0f * diff * inv_b;
+      }
+    }
+    for (int b = 0; b < size; ++b) sh.q_sum += sh.critic_ws.q[b];
+    std::fill(sh.critic_grad.begin(), sh.critic_grad.end(), 0.0f);
+    critic_.Backward(critic_params_.data(), sh.critic_grad.data(), obs, sh.batch_action.data(),
+                     false, sh.critic_ws);
+  });
+  UpdateStats stats;
+  for (int i = 0; i < shards; ++i) {
+    stats.critic_loss += shards_[i]->critic_loss;
+    stats.mean_q += shards_[i]->q_sum;
+  }
+  stats.critic_loss /= bsz;
+  stats.mean_q /= bsz;
+  ReduceGrads(critic_params_, &Shard::critic_grad, shards);
+  critic_opt_.Step(critic_params_.data(), critic_params_.grad());
+
+  // Actor: reparameterised actions through the updated critics.
+  RunShards(bsz, [&](Shard& sh, int begin, int size) {
+    const float* obs = batch.obs.data() + int64_t{begin} * o;
+    if (noise != nullptr) {
+      CopyColumns(sh.noise.data(), noise->policy_action, a, bsz, begin, size);
+    } else {
+      FillNoise(sh.noise.data(), a, begin, size, seed, update_index, kPolicyAction);
+    }
+    actor_.Forward(actor_params_.data(), obs, sh.noise.data(), sh.actor_ws);
+    critic_.Forward(critic_params_.data(), obs, sh.actor_ws.action.data(), sh.critic_ws);
+    sh.actor_loss = 0;
+    sh.log_prob_sum.assign(m, 0.0);
+    for (int b = 0; b < size; ++b) {
+      const float q1 = sh.critic_ws.q[b], q2 = sh.critic_ws.q[size + b];
+      float entropy_term = 0;
+      for (int k = 0; k < m; ++k) {
+        const float lp = sh.actor_ws.node_log_prob[k * size + b];
+        entropy_term += c[k] * lp;
+        sh.log_prob_sum[k] += lp;
+        sh.d_log_prob[k * size + b] = c[k] * inv_b;
+      }
+      sh.actor_loss += double{entropy_term} - std::min(q1, q2);
+      sh.critic_ws.dq[b] = q1 <= q2 ? -inv_b : 0.0f;
+      sh.critic_ws.dq[size + b] = q1 <= q2 ? 0.0f : -inv_b;
+    }
+    critic_.Backward(critic_params_.data(), nullptr, obs, sh.actor_ws.action.data(), true,
+                     sh.critic_ws);
+    std::fill(sh.actor_grad.begin(), sh.actor_grad.end(), 0.0f);
+    actor_.Backward(actor_params_.data(), sh.actor_grad.data(), obs, sh.noise.data(),
+                    sh.critic_ws.daction.data(), sh.d_log_prob.data(), sh.actor_ws);
+  });
+  std::vector<double> mean_log_prob(m, 0.0);
+  for (int i = 0; i < shards; ++i) {
+    stats.actor_loss += shards_[i]->actor_loss;
+    for (int k = 0; k < m; ++k) mean_log_prob[k] += shards_[i]->log_prob_sum[k];
+  }
+  stats.actor_loss /= bsz;
+  for (double& lp : mean_log_prob) lp /= bsz;
+  ReduceGrads(actor_params_, &Shard::actor_grad, shards);
+  actor_opt_.Step(actor_params_.data(), actor_params_.grad());
+
+  // Temperature: d/d log(alpha) of -log(alpha) (log pi + target) averaged over the batch.
+  if (config_.auto_alpha) {
+    std::vector<float> grad(log_alpha_.size());
+    if (config_.weighting == EntropyWeighting::kPerNode) {
+      for (int k = 0; k < m; ++k) {
+        grad[k] = static_cast<float>(-(mean_log_prob[k] + target_entropy_[k]));
+        stats.alpha_loss += -log_alpha_[k] * (mean_log_prob[k] + target_entropy_[k]);
+      }
+    } else {
+      double joint = 0;
+      for (double lp : mean_log_prob) joint += lp;
+      grad[0] = static_cast<float>(-(joint + target_entropy_[0]));
+      stats.alpha_loss = -log_alpha_[0] * (joint + target_entropy_[0]);
+    }
+    alpha_opt_.Step(log_alpha_.data(), grad.data());
+  }
+
+  kernels::PolyakUpdate(critic_target_params_.data(), critic_params_.data(),
+                        critic_params_.size(), static_cast<float>(config_.tau));
+  ++updates_;
+
+  for (float la : log_alpha_) stats.alpha.push_back(std::exp(double{la}));
+  stats.entropy.assign(m, 0.0);
+  for (int i = 0; i < m; ++i) stats.entropy[i] = -mean_log_prob[actor_.eval_position(i)];
+  return stats;
+}
+
+void BsacLearner::Act(const float* obs, int count, bool deterministic, uint64_t stream,
+                      float* action) {
+  const int a = actor_.action_size();
+  if (act_ws_.batch != count) {
+    actor_.PrepareWorkspace(act_ws_, count);
+    act_noise_.assign(size_t(a) * count, 0.0f);
+  }
+  if (!deterministic) kernels::FillNormal(act_noise_.data(), int64_t{a} * count, config_.seed, stream);
+  actor_.Forward(actor_params_.data(), obs, deterministic ? nullptr : act_noise_.data(), act_ws_);
+  for (int e = 0; e < count; ++e) {
+    for (int d = 0; d < a; ++d) action[int64_t{e} * a + d] = act_ws_.action[int64_t{d} * count + e];
+  }
+}
+
+double BsacLearner::UpdateFlopsPerSample() const {
+  // Critic pass: target actor fwd + target critic fwd + critic fwd + bwd (2x fwd);
+  // actor pass: actor fwd + critic fwd + critic input bwd (~1x fwd) + actor bwd (2x fwd).
+  const double af = actor_.ForwardFlopsPerSample(), cf = critic_.ForwardFlopsPerSample();
+  return (af + cf + cf + 2 * cf) + (af + cf + cf + 2 * af);
+}
+
+}  // namespace bsac::algo

@@ -1,0 +1,117 @@
+// The BSAC learner: soft actor-critic over a BSN actor (SAC is the one-node BSN).
+//
+// One update, on a minibatch split into fixed shards (results do not depend on the thread
+// count; shard gradients are summed in shard order):
+//   critic: y = r + gamma (1 - terminated) (min_i Q'_i(s', a') - sum_n c_n log pi_n(a'_n | s', pa)),
+//           a' ~ pi(s');   L_Q = mean (Q1(s, a) - y)^2 + mean (Q2(s, a) - y)^2
+//   actor:  L_pi = mean (sum_n c_n log pi_n(a_n | s, pa) - min_i Q_i(s, a)),  a ~ pi(s) (reparam.)
+//   temperature: L_alpha = -mean log(alpha) (log pi + target entropy)   (per node with per-node)
+//   targets: Q' <- (1 - tau) Q' + tau Q
+// Entropy weights c_n: kMean (the paper): alpha / m for every node; kSum: alpha; kPerNode: alpha_n,
+// each tuned to its own target entropy -|A_n|. With kMean and kSum alpha is tuned to -|A|.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "algo/actor.h"
+#include "algo/critic.h"
+#include "algo/replay.h"
+#include "kernels/adam.h"
+#include "kernels/param_arena.h"
+
+namespace bsac::algo {
+
+enum class EntropyWeighting { kMean, kSum, kPerNode };
+EntropyWeighting ParseEntropyWeighting(const std::string& name);  // "mean", "sum", "per-node"
+std::string ToString(EntropyWeighting weighting);
+
+struct BsacConfig {
+  int hidden = 256;
+  double gamma = 0.99;
+  double tau = 0.005;
+  double actor_lr = 3e-4;
+  double critic_lr = 3e-4;
+  double alpha_lr = 3e-4;
+  double max_grad_norm = 0.0;      // 0: no clipping
+  EntropyWeighting weighting = EntropyWeighting::kMean;
+  bool auto_alpha = true;
+  double initial_alpha = 1.0;
+  int shard_size = 128;            // samples per shard; fixed, whatever the thread count
+  kernels::LogStdBounds log_std{};
+  uint64_t seed = 0;
+};
+
+struct UpdateStats {
+  double critic_loss = 0;          // L_Q
+  double actor_loss = 0;           // L_pi
+  double alpha_loss = 0;
+  double mean_q = 0;               // mean of Q1(s, a) over the batch
+  std::vector<double> alpha;       // one, or one per node (kPerNode)
+  std::vector<double> entropy;     // per node, -mean log pi_n, in node order of the spec
+};
+
+// Noise of one update given from outside (tests against other implementations): [A x B] each,
+// rows in the actor's node-segment layout. By default the learner draws its own.
+struct UpdateNoise {
+  const float* next_action = nullptr;
+  const float* policy_action = nullptr;
+};
+
+class BsacLearner {
+ public:
+  // action_scale[A]: half ranges of the task's action bounds. threads: oneTBB arena size.
+  BsacLearner(BsnSpec spec, int obs_size, std::vector<float> action_scale, BsacConfig config,
+              int threads);
+  ~BsacLearner();
+
+  // One gradient update of critics, actor and temperature on `batch`; `update_index` seeds its
+  // noise, so that an update is a pure function of the state, the batch and the index.
+  UpdateStats Update(const ReplayBatch& batch, uint64_t update_index,
+                     const UpdateNoise* noise = nullptr);
+
+  // Actions in tanh space, batch-major action[E x A], for obs[E x O]. Stochastic actions draw
+  // their noise from (seed, stream); deterministic ones are tanh(mean).
+  void Act(const float* obs, int count, bool deterministic, uint64_t stream, float* action);
+
+  const DagActor& actor() const { return actor_; }
+  const BsacConfig& config() const { return config_; }
+  // The networks' parameters and their optimiser state, for checkpoints and tests.
+  kernels::ParamArena& actor_params() { return actor_params_; }
+  kernels::ParamArena& critic_params() { return critic_params_; }
+  kernels::ParamArena& critic_target_params() { return critic_target_params_; }
+  std::vector<float>& log_alpha() { return log_alpha_; }
+  kernels::Adam& actor_optimizer() { return actor_opt_; }
+  kernels::Adam& critic_optimizer() { return critic_opt_; }
+  kernels::Adam& alpha_optimizer() { return alpha_opt_; }
+  int64_t updates() const { return updates_; }
+  void set_updates(int64_t n) { updates_ = n; }
+  // Current entropy weights c_n, in evaluation order.
+  std::vector<float> EntropyWeights() const;
+  // Multiply-adds x 2 of one update per sample (forward and backward of every pass).
+  double UpdateFlopsPerSample() const;
+
+ private:
+  struct Shard;
+  void RunShards(int batch, const std::function<void(Shard&, int begin, int size)>& fn);
+  void ReduceGrads(kernels::ParamArena& arena, std::vector<float> Shard::*grads, int shards);
+
+  BsacConfig config_;
+  DagActor actor_;
+  TwinCritic critic_;
+  kernels::ParamArena actor_params_, critic_params_, critic_target_params_;
+  std::vector<float> log_alpha_;
+  std::vector<float> target_entropy_;
+  kernels::Adam actor_opt_, critic_opt_, alpha_opt_;
+  int64_t updates_ = 0;
+  std::vector<std::unique_ptr<Shard>> shards_;
+  struct Arena;
+  std::unique_ptr<Arena> arena_;
+  DagActor::Workspace act_ws_;
+  std::vector<float> act_noise_;
+};
+
+}  // namespace bsac::algo

@@ -1,0 +1,5 @@
+bsac_test(bsn_test bsn_test.cc algo)
+bsac_test(actor_test actor_test.cc algo)
+bsac_test(critic_test critic_test.cc algo)
+bsac_test(replay_test replay_test.cc algo)
+bsac_test(bsac_test bsac_test.cc algo)

@@ -1,0 +1,165 @@
+#include "algo/actor.h"
+
+#include <gtest/gtest.h>
+
+#include "tests/algo/reference_nets.h"
+#include "tests/support/numeric.h"
+
+namespace bsac::algo {
+namespace {
+
+using bsac::testing::DoubleParams;
+using bsac::testing::L1;
+using bsac::testing::NormalisedError;
+using bsac::testing::RandomFloats;
+using bsac::testing::ReferenceActor;
+
+struct Fixture {
+  DagActor actor;
+  kernels::ParamArena arena;
+  int batch;
+  std::vector<float> obs, noise_seg;    // [B x O], [A x B] segments
+  std::vector<double> noise_env;        // [B][A] in env order
+  Fixture(const std::string& preset, int action_size, int obs_size, int batch_size)
+      : actor(MakeBsnPreset(preset, action_size), obs_size, std::vector<float>(action_size, 1.0f),
+              ActorConfig{16, {}}),
+        batch(batch_size) {
+    actor.Declare(arena, "actor/");
+    arena.Allocate();
+    actor.Bind(arena, "actor/");
+    actor.Initialize(arena, 7);
+    obs = RandomFloats(int64_t{batch} * obs_size, 1, -2, 2);
+    noise_seg = RandomFloats(int64_t{action_size} * batch, 2, -1.5, 1.5);
+    noise_env.assign(size_t(batch) * action_size, 0.0);
+    for (int i = 0; i < actor.spec().num_nodes(); ++i) {
+      const auto& acts = actor.spec().node(i).actions;
+      for (size_t j = 0; j < acts.size(); ++j) {
+        for (int b = 0; b < batch; ++b) {
+          noise_env[b * action_size + acts[j]] = noise_seg[(actor.seg_row(i) + j) * batch + b];
+        }
+      }
+    }
+  }
+  std::vector<double> ObsRow(int b) const {
+    const int o = actor.obs_size();
+    return {obs.begin() + b * o, obs.begin() + (b + 1) * o};
+  }
+  std::vector<double> NoiseRow(int b) const {
+    const int a = actor.action_size();
+    return {noise_env.begin() + b * a, noise_env.begin() + (b + 1) * a};
+  }
+};
+
+class ActorPresets : public ::testing::TestWithParam<std::tuple<const char*, int>> {};
+
+TEST_P(ActorPresets, ForwardMatchesPerSampleReference) {
+  const auto [preset, action_size] = GetParam();
+  Fixture f(preset, action_size, 9, 5);
+  DagActor::Workspace ws;
+  f.actor.PrepareWorkspace(ws, f.batch);
+  f.actor.Forward(f.arena.data(), f.obs.data(), f.noise_seg.data(), ws);
+  const DoubleParams p(f.arena);
+  for (int b = 0; b < f.batch; ++b) {
+    std::vector<double> act, logp;
+    ReferenceActor(f.actor, p, f.ObsRow(b), f.NoiseRow(b), act, logp);
+    for (int a = 0; a < action_size; ++a) EXPECT_NEAR(ws.action[a * f.batch + b], act[a], 1e-5);
+    for (int i = 0; i < f.actor.spec().num_nodes(); ++i) {
+      const float got = ws.node_log_prob[f.actor.eval_position(i) * f.batch + b];
+      EXPECT_NEAR(got, logp[i], 1e-4 * (1 + std::abs(logp[i]))) << "node " << i;
+    }
+  }
+}
+
+// The full actor objective, a random linear function of every action and every node's log-prob,
+// differentiated with respect to every parameter of every node, against central differences of
+// the double-precision reference.
+TEST_P(ActorPresets, BackwardMatchesFiniteDifferencesForEveryParameter) {
+  const auto [preset, action_size] = GetParam();
+  Fixture f(preset, action_size, 7, 3);
+  const int m = f.actor.spec().num_nodes();
+  const auto ca = RandomFloats(int64_t{action_size} * f.batch, 3);  // [A x B] env order
+  const auto cl = RandomFloats(int64_t{m} * f.batch, 4);            // [m x B] eval order
+  DagActor::Workspace ws;
+  f.actor.PrepareWorkspace(ws, f.batch);
+  f.actor.Forward(f.arena.data(), f.obs.data(), f.noise_seg.data(), ws);
+  f.arena.ZeroGrad();
+  f.actor.Backward(f.arena.data(), f.arena.grad(), f.obs.data(), f.noise_seg.data(), ca.data(),
+                   cl.data(), ws);
+
+  DoubleParams p(f.arena);
+  auto objective = [&]() {
+    double total = 0;
+    for (int b = 0; b < f.batch; ++b) {
+      std::vector<double> act, logp;
+      ReferenceActor(f.actor, p, f.ObsRow(b), f.NoiseRow(b), act, logp);
+      for (int a = 0; a < action_size; ++a) total += ca[a * f.batch + b] * act[a];
+      for (int i = 0; i < m; ++i) total += cl[f.actor.eval_position(i) * f.batch + b] * logp[i];
+    }
+    return total;
+  };
+  for (int t = 0; t < static_cast<int>(f.arena.views().size()); ++t) {
+    const auto& view = f.arena.views()[t];
+    std::vector<double> fd(view.size), analytic(view.size);
+    for (int64_t j = 0; j < view.size; ++j) {
+      const double saved = p.tensors[t][j], step = 1e-6;
+      p.tensors[t][j] = saved + step;
+      const double up = objective();
+      p.tensors[t][j] = saved - step;
+      const double down = objective();
+      p.tensors[t][j] = saved;
+      fd[j] = (up - down) / (2 * step);
+      analytic[j] = f.arena.Grad(t)[j];
+    }
+    EXPECT_GT(L1(fd), 1e-3) << view.name << ": the gradient is zero, the check proves nothing";
+    EXPECT_LT(NormalisedError(fd, analytic), 1e-6) << view.name;
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Presets, ActorPresets,
+                         ::testing::Values(std::make_tuple("hopper-3p", 3),
+                                           std::make_tuple("walker2d-5p", 6),
+                                           std::make_tuple("humanoid-9p", 17),
+                                           std::make_tuple("sac", 4)));
+
+TEST(DagActor, DeterministicActionIsTanhOfMean) {
+  Fixture f("walker2d-5p", 6, 5, 4);
+  DagActor::Workspace ws;
+  f.actor.PrepareWorkspace(ws, f.batch);
+  f.actor.Forward(f.arena.data(), f.obs.data(), nullptr, ws);
+  const DoubleParams p(f.arena);
+  const std::vector<double> zero(6, 0.0);
+  for (int b = 0; b < f.batch; ++b) {
+    std::vector<double> act, logp;
+    ReferenceActor(f.actor, p, f.ObsRow(b), zero, act, logp);
+    for (int a = 0; a < 6; ++a) EXPECT_NEAR(ws.action[a * f.batch + b], act[a], 1e-5);
+  }
+}
+
+TEST(DagActor, ActionScaleEntersTheLogProb) {
+  const BsnSpec spec = MakeBsnPreset("sac", 2);
+  DagActor unit(spec, 3, {1.0f, 1.0f}, ActorConfig{16, {}});
+  DagActor scaled(spec, 3, {0.4f, 0.4f}, ActorConfig{16, {}});
+  kernels::ParamArena arena;
+  unit.Declare(arena, "actor/");
+  arena.Allocate();
+  unit.Bind(arena, "actor/");
+  scaled.Bind(arena, "actor/");
+  unit.Initialize(arena, 1);
+  const auto obs = RandomFloats(3, 5);
+  DagActor::Workspace a, b;
+  unit.PrepareWorkspace(a, 1);
+  scaled.PrepareWorkspace(b, 1);
+  unit.Forward(arena.data(), obs.data(), nullptr, a);
+  scaled.Forward(arena.data(), obs.data(), nullptr, b);
+  EXPECT_NEAR(b.node_log_prob[0] - a.node_log_prob[0], -2 * std::log(0.4), 1e-5);
+}
+
+TEST(DagActor, RejectsBadWidthAndScales) {
+  EXPECT_THROW(DagActor(MakeBsnPreset("sac", 2), 3, {1, 1}, ActorConfig{20, {}}),
+               std::invalid_argument);
+  EXPECT_THROW(DagActor(MakeBsnPreset("sac", 2), 3, {1}, ActorConfig{16, {}}),
+               std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace bsac::algo

@@ -1,0 +1,245 @@
+#include "algo/bsac.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <map>
+#include <sstream>
+
+#include "tests/support/numeric.h"
+
+namespace bsac::algo {
+namespace {
+
+using bsac::testing::RandomFloats;
+
+// ---------------------------------------------------------------------------------------------
+// One whole update against PyTorch (tests/reference/bsac_update.py, float64).
+
+struct ReferenceCase {
+  std::string preset, weighting;
+  int obs_size = 0, action_size = 0, hidden = 0, batch = 0;
+  std::map<std::string, std::vector<double>> tensors;
+};
+
+std::vector<ReferenceCase> ReadReference(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error("cannot read " + path);
+  std::string header;
+  std::getline(in, header);
+  if (header.find("format: bsac-update-reference v1") == std::string::npos) {
+    throw std::runtime_error(path + ": not a bsac-update-reference v1 file");
+  }
+  std::vector<ReferenceCase> cases;
+  std::string word;
+  while (in >> word) {
+    if (word == "#") {
+      std::getline(in, word);
+    } else if (word == "case") {
+      cases.emplace_back();
+      auto& c = cases.back();
+      in >> c.preset >> c.weighting >> c.obs_size >> c.action_size >> c.hidden >> c.batch;
+    } else if (word == "tensor") {
+      std::string name;
+      size_t n;
+      in >> name >> n;
+      std::vector<double> v(n);
+      for (auto& x : v) in >> x;
+      cases.back().tensors[name] = std::move(v);
+    } else if (word != "end") {
+      throw std::runtime_error(path + ": unexpected token " + word);
+    }
+  }
+  return cases;
+}
+
+// |a - b| <= 1e-5 (|b| + rms(b)) for every element; returns the worst ratio.
+double WorstRelative(const float* a, const std::vector<double>& b) {
+  double rms = 0;
+  for (double x : b) rms += x * x;
+  rms = std::sqrt(rms / b.size());
+  double worst = 0;
+  for (size_t i = 0; i < b.size(); ++i) {
+    worst = std::max(worst, std::abs(a[i] - b[i]) / (1e-5 * (std::abs(b[i]) + rms) + 1e-30));
+  }
+  return worst;
+}
+
+class TorchReference : public ::testing::TestWithParam<int> {};
+
+TEST_P(TorchReference, OneUpdateMatchesPyTorch) {
+  const auto cases = ReadReference(std::string(BSAC_SOURCE_DIR) + "/tests/algo/bsac_update_reference.txt");
+  ASSERT_LT(GetParam(), static_cast<int>(cases.size()));
+  const ReferenceCase& rc = cases[GetParam()];
+  SCOPED_TRACE(rc.preset + " / " + rc.weighting);
+  auto t = [&](const std::string& name) -> const std::vector<double>& {
+    const auto it = rc.tensors.find(name);
+    if (it == rc.tensors.end()) throw std::runtime_error("reference lacks " + name);
+    return it->second;
+  };
+  BsacConfig config;
+  config.hidden = rc.hidden;
+  config.gamma = 0.99;
+  config.tau = 0.05;
+  config.actor_lr = config.critic_lr = 1e-3;
+  config.alpha_lr = 1e-2;
+  config.initial_alpha = 0.5;
+  config.weighting = ParseEntropyWeighting(rc.weighting);
+  config.shard_size = 4;  // two shards, so that the reduction is part of the test
+  BsacLearner learner(MakeBsnPreset(rc.preset, rc.action_size), rc.obs_size,
+                      std::vector<float>(rc.action_size, 1.0f), config, 2);
+  auto load = [&](kernels::ParamArena& arena, const std::string& prefix) {
+    for (int i = 0; i < static_cast<int>(arena.views().size()); ++i) {
+      const auto& v = t(prefix + arena.views()[i].name);
+      ASSERT_EQ(static_cast<int64_t>(v.size()), arena.views()[i].size) << arena.views()[i].name;
+      for (size_t j = 0; j < v.size(); ++j) arena.Param(i)[j] = static_cast<float>(v[j]);
+    }
+  };
+  load(learner.actor_params(), "init/");
+  load(learner.critic_params(), "init/");
+  learner.critic_target_params().CopyValuesFrom(learner.critic_params());
+  const auto& log_alpha = t("init/log_alpha");
+  for (size_t k = 0; k < log_alpha.size(); ++k) learner.log_alpha()[k] = static_cast<float>(log_alpha[k]);
+
+  const int b = rc.batch, a = rc.action_size;
+  ReplayBatch batch;
+  batch.batch = b;
+  batch.obs.assign(t("batch/obs").begin(), t("batch/obs").end());
+  batch.next_obs.assign(t("batch/next_obs").begin(), t("batch/next_obs").end());
+  batch.reward.assign(t("batch/reward").begin(), t("batch/reward").end());
+  batch.terminated.assign(t("batch/terminated").begin(), t("batch/terminated").end());
+  batch.action.resize(size_t(a) * b);
+  for (int s = 0; s < b; ++s) {
+    for (int d = 0; d < a; ++d) batch.action[d * b + s] = static_cast<float>(t("batch/action")[s * a + d]);
+  }
+  // Noise [B x A] in env order -> [A x B] node segments.
+  const DagActor& actor = learner.actor();
+  auto segments = [&](const std::vector<double>& env) {
+    std::vector<float> seg(size_t(a) * b);
+    for (int i = 0; i < actor.spec().num_nodes(); ++i) {
+      const auto& acts = actor.spec().node(i).actions;
+      for (size_t j = 0; j < acts.size(); ++j) {
+        for (int s = 0; s < b; ++s) seg[(actor.seg_row(i) + j) * b + s] = static_cast<float>(env[s * a + acts[j]]);
+      }
+    }
+    return seg;
+  };
+  const auto next_noise = segments(t("batch/next_noise")), policy_noise = segments(t("batch/policy_noise"));
+  const UpdateNoise noise{next_noise.data(), policy_noise.data()};
+
+  const UpdateStats stats = learner.Update(batch, 0, &noise);
+  EXPECT_NEAR(stats.critic_loss, t("loss/critic")[0], 1e-5 * std::abs(t("loss/critic")[0]));
+  EXPECT_NEAR(stats.actor_loss, t("loss/actor")[0], 1e-5 * std::abs(t("loss/actor")[0]) + 1e-6);
+  EXPECT_NEAR(stats.alpha_loss, t("loss/alpha")[0], 1e-5 * std::abs(t("loss/alpha")[0]));
+  for (auto* arena : {&learner.critic_params(), &learner.actor_params()}) {
+    for (int i = 0; i < static_cast<int>(arena->views().size()); ++i) {
+      const std::string& name = arena->views()[i].name;
+      EXPECT_LE(WorstRelative(arena->Grad(i), t("grad/" + name)), 1.0) << "gradient of " << name;
+      EXPECT_LE(WorstRelative(arena->Param(i), t("final/" + name)), 1.0) << "updated " << name;
+    }
+  }
+  auto& target = learner.critic_target_params();
+  for (int i = 0; i < static_cast<int>(target.views().size()); ++i) {
+    EXPECT_LE(WorstRelative(target.Param(i), t("final_target/" + target.views()[i].name)), 1.0)
+        << "target " << target.views()[i].name;
+  }
+  EXPECT_LE(WorstRelative(learner.log_alpha().data(), t("final/log_alpha")), 1.0);
+}
+
+INSTANTIATE_TEST_SUITE_P(Cases, TorchReference, ::testing::Values(0, 1, 2, 3));
+
+// ---------------------------------------------------------------------------------------------
+// Determinism.
+
+// Runs `updates` updates on a fixed random replay and returns all parameters, bytes included.
+std::vector<float> Train(const std::string& preset, int action_size, int threads, int updates,
+                         uint64_t seed) {
+  const int obs_size = 9;
+  BsacConfig config;
+  config.hidden = 16;
+  config.shard_size = 32;
+  config.seed = seed;
+  config.weighting = EntropyWeighting::kMean;
+  BsacLearner learner(MakeBsnPreset(preset, action_size), obs_size,
+                      std::vector<float>(action_size, 1.0f), config, threads);
+  ReplayBuffer replay(512, obs_size, action_size, 1);
+  for (int i = 0; i < 512; ++i) {
+    const auto obs = RandomFloats(obs_size, 100 + i), next = RandomFloats(obs_size, 5000 + i),
+               act = RandomFloats(action_size, 9000 + i);
+    const double reward = std::sin(i * 0.1);
+    const uint8_t term = i % 50 == 49, trunc = 0;
+    replay.Add(obs.data(), act.data(), &reward, &term, &trunc, next.data());
+  }
+  ReplayBatch batch;
+  for (int u = 0; u < updates; ++u) {
+    replay.Sample(100, seed, u, batch);  // 100: the last shard is partial
+    learner.Update(batch, u);
+  }
+  std::vector<float> all(learner.actor_params().data(), learner.actor_params().data() + learner.actor_params().size());
+  all.insert(all.end(), learner.critic_params().data(), learner.critic_params().data() + learner.critic_params().size());
+  all.insert(all.end(), learner.critic_target_params().data(),
+             learner.critic_target_params().data() + learner.critic_target_params().size());
+  all.insert(all.end(), learner.log_alpha().begin(), learner.log_alpha().end());
+  return all;
+}
+
+bool BitEqual(const std::vector<float>& a, const std::vector<float>& b) {
+  return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(float)) == 0;
+}
+
+TEST(BsacDeterminism, SameSeedSameParametersAfter2000Updates) {
+  const auto a = Train("walker2d-5p", 6, 1, 2000, 3);
+  const auto b = Train("walker2d-5p", 6, 1, 2000, 3);
+  EXPECT_TRUE(BitEqual(a, b));
+  const auto c = Train("walker2d-5p", 6, 1, 50, 4);
+  const auto d = Train("walker2d-5p", 6, 1, 50, 3);
+  EXPECT_FALSE(BitEqual(c, d));
+}
+
+TEST(BsacDeterminism, OneAndTwoThreadsAreBitIdentical) {
+  const auto one = Train("humanoid-9p", 17, 1, 300, 5);
+  const auto two = Train("humanoid-9p", 17, 2, 300, 5);
+  EXPECT_TRUE(BitEqual(one, two));
+}
+
+TEST(BsacLearner, PerNodeTemperaturesMoveIndependently) {
+  BsacConfig config;
+  config.hidden = 16;
+  config.weighting = EntropyWeighting::kPerNode;
+  BsacLearner learner(MakeBsnPreset("walker2d-5p", 6), 5, std::vector<float>(6, 1.0f), config, 1);
+  ASSERT_EQ(learner.log_alpha().size(), 5u);
+  ReplayBuffer replay(64, 5, 6, 1);
+  for (int i = 0; i < 64; ++i) {
+    const auto obs = RandomFloats(5, i), act = RandomFloats(6, 100 + i);
+    const double r = 1;
+    const uint8_t no = 0;
+    replay.Add(obs.data(), act.data(), &r, &no, &no, obs.data());
+  }
+  ReplayBatch batch;
+  replay.Sample(32, 0, 0, batch);
+  UpdateStats stats;
+  for (int u = 0; u < 20; ++u) stats = learner.Update(batch, u);
+  ASSERT_EQ(stats.alpha.size(), 5u);
+  // hips (2 actions) has target entropy -2, the others -1: their temperatures differ.
+  EXPECT_NE(stats.alpha[0], stats.alpha[1]);
+  for (double e : stats.entropy) EXPECT_TRUE(std::isfinite(e));
+}
+
+TEST(BsacLearner, ActIsDeterministicWithoutNoise) {
+  BsacConfig config;
+  config.hidden = 16;
+  BsacLearner learner(MakeBsnPreset("hopper-3p", 3), 11, std::vector<float>(3, 1.0f), config, 1);
+  const auto obs = RandomFloats(2 * 11, 1);
+  std::vector<float> a(6), b(6), c(6);
+  learner.Act(obs.data(), 2, true, 0, a.data());
+  learner.Act(obs.data(), 2, true, 1, b.data());
+  learner.Act(obs.data(), 2, false, 1, c.data());
+  EXPECT_EQ(a, b);
+  EXPECT_NE(a, c);
+  for (float v : c) EXPECT_LE(std::abs(v), 1.0f);
+}
+
+}  // namespace
+}  // namespace bsac::algo
