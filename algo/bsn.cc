@@ -205,6 +205,7 @@ std::string BsnSpec::ToDot() const {
 std::string BsnSpec::ToToml() const {
   std::ostringstream s;
   s << "# BSN '" << name_ << "' for " << action_size_ << " actions\n";
+  s << "name = \"" << name_ << "\"\n";
   for (const auto& n : nodes_) {
     s << "\n[[node]]\nname = \"" << n.name << "\"\nactions = [" << Join(n.actions) << "]\n";
     if (!n.parents.empty()) {

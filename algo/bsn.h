@@ -4,6 +4,7 @@
 // A node sees concat(obs, actions of its parents in the order listed). Together the nodes own
 // every action index exactly once and the parent graph is acyclic; one node owning everything is
 // plain SAC. Specs come from presets (BsnPresetNames()) or TOML:
+//   name = "my-spec"       # optional; default: the file's stem
 //   [[node]]
 //   name = "knee"
 //   actions = [1]

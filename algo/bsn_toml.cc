@@ -19,6 +19,12 @@ BsnSpec ParseBsnToml(const std::string& text, int action_size, const std::string
       << e.description();
     throw std::invalid_argument(s.str());
   }
+  for (const auto& [key, value] : root) {
+    if (key != "name" && key != "node") {
+      throw std::invalid_argument("BSN spec " + source + ": unknown top-level key '" +
+                                  std::string(key.str()) + "' (known: name, [[node]])");
+    }
+  }
   const toml::array* nodes = root["node"].as_array();
   if (nodes == nullptr) {
     throw std::invalid_argument("BSN spec " + source +
@@ -59,7 +65,10 @@ BsnSpec ParseBsnToml(const std::string& text, int action_size, const std::string
     }
     out.push_back(std::move(node));
   }
-  return BsnSpec(std::filesystem::path(source).stem().string(), std::move(out), action_size);
+  // The spec's name: its `name` key, else the file's stem.
+  const auto name = root["name"].value<std::string>();
+  return BsnSpec(name ? *name : std::filesystem::path(source).stem().string(), std::move(out),
+                 action_size);
 }
 
 }  // namespace bsac::algo

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <stdexcept>
+#include <string>
 
 #include "kernels/rng.h"
 
@@ -96,6 +97,49 @@ void ReplayBuffer::Sample(int batch, uint64_t seed, uint64_t stream, ReplayBatch
     out.reward[b] = reward_[slot];
     out.terminated[b] = terminated_at(slot) ? 1.0f : 0.0f;
   }
+}
+
+ReplayBuffer::ConstStorage ReplayBuffer::storage() const {
+  return {obs_.data(),        action_.data(),    reward_.data(),      flags_.data(),
+          final_index_.data(), final_obs_.data(), final_owner_.data(), head_next_.data()};
+}
+
+ReplayBuffer::Storage ReplayBuffer::mutable_storage() {
+  return {obs_.data(),        action_.data(),    reward_.data(),      flags_.data(),
+          final_index_.data(), final_obs_.data(), final_owner_.data(), head_next_.data()};
+}
+
+void ReplayBuffer::Restore(int64_t added, int64_t final_added) {
+  added_ = size_ = final_added_ = 0;  // empty unless every check passes
+  const auto fail = [](const std::string& what) {
+    throw std::invalid_argument("replay buffer restore: " + what);
+  };
+  if (added < 0 || added % num_envs_ != 0) {
+    fail("added count " + std::to_string(added) + " is not a non-negative multiple of " +
+         std::to_string(num_envs_) + " envs");
+  }
+  if (final_added < 0) fail("negative final-observation count " + std::to_string(final_added));
+  const int64_t size = std::min(added, capacity_);
+  for (int64_t s = 0; s < capacity_; ++s) {
+    const uint8_t f = flags_[s];
+    const int64_t k = final_index_[s];
+    const std::string at = " at slot " + std::to_string(s);
+    if (f > (kTerminated | kTruncated)) fail("flags " + std::to_string(f) + at);
+    if (s >= size && (f != 0 || k != -1)) fail("data beyond the stored size" + at);
+    if ((f != 0) != (k >= 0)) fail("episode end and final-observation row disagree" + at);
+    if (k < -1 || k >= final_added) {
+      fail("final-observation row " + std::to_string(k) + " out of range" + at);
+    }
+  }
+  for (int64_t r = 0; r < final_capacity_; ++r) {
+    if (final_owner_[r] < -1 || final_owner_[r] >= capacity_) {
+      fail("final-observation row " + std::to_string(r) + " owned by slot " +
+           std::to_string(final_owner_[r]) + ", outside the ring");
+    }
+  }
+  added_ = added;
+  size_ = size;
+  final_added_ = final_added;
 }
 
 int64_t ReplayBuffer::MemoryBytes() const {

@@ -61,8 +61,37 @@ class ReplayBuffer {
   const float* next_obs_at(int64_t slot) const;
   bool complete(int64_t slot) const;
 
+  // The whole internal state, for dumps that restore the buffer exactly (engine/checkpoint.h).
+  // Arrays: obs [capacity x O], action [capacity x A], reward [capacity], flags [capacity]
+  // (bit 0 terminated, bit 1 truncated), final_index [capacity] (-1, or the ever-added count of
+  // the slot's final-observation row), final_obs [final_capacity x O], final_owner
+  // [final_capacity] (-1, or the slot the row belongs to), head_next [E x O].
+  template <typename F, typename I, typename U>
+  struct StorageOf {
+    F* obs;
+    F* action;
+    F* reward;
+    U* flags;
+    I* final_index;
+    F* final_obs;
+    I* final_owner;
+    F* head_next;
+  };
+  using Storage = StorageOf<float, int64_t, uint8_t>;
+  using ConstStorage = StorageOf<const float, const int64_t, const uint8_t>;
+  static constexpr uint8_t kTerminatedFlag = 1, kTruncatedFlag = 2;
+  ConstStorage storage() const;
+  // For restoring in place, block by block; call Restore() afterwards.
+  Storage mutable_storage();
+  int64_t final_capacity() const { return final_capacity_; }
+  int64_t final_added() const { return final_added_; }    // final observations ever stored
+  // Sets the counters after the arrays were written through mutable_storage() and checks that
+  // arrays and counters agree; otherwise throws std::invalid_argument naming the first
+  // inconsistency and leaves the buffer empty.
+  void Restore(int64_t added, int64_t final_added);
+
  private:
-  static constexpr uint8_t kTerminated = 1, kTruncated = 2;
+  static constexpr uint8_t kTerminated = kTerminatedFlag, kTruncated = kTruncatedFlag;
   int obs_size_ = 0, action_size_ = 0, num_envs_ = 1;
   int64_t capacity_ = 0, final_capacity_ = 0;
   int64_t size_ = 0, added_ = 0, final_added_ = 0;

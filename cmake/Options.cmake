@@ -23,7 +23,8 @@ endif()
 
 # bsac_target_options(<target>): warnings, SIMD and sanitizer flags for a target of ours.
 function(bsac_target_options target)
-  target_compile_options(${target} PRIVATE -Wall -Wextra)
+  # -fno-math-errno lets sqrt vectorise (Adam); results stay IEEE-exact, unlike -ffast-math.
+  target_compile_options(${target} PRIVATE -Wall -Wextra -fno-math-errno)
   if(BSAC_WERROR)
     target_compile_options(${target} PRIVATE -Werror)
   endif()

@@ -1,12 +1,24 @@
 # engine: run configuration, the trainer loop and the `bsac` program. Depends on every room.
+# Data flow: bsac (cli.cc) -> RunConfig (config.cc: defaults < TOML < flags) -> Trainer
+#            (trainer.cc: Pool -> ReplayBuffer -> BsacLearner, Evaluate) -> metrics.csv,
+#            learning_curve.png (plot.cc, gnuplot), checkpoints.
 configure_file(version.h.in ${CMAKE_CURRENT_BINARY_DIR}/include/engine/version.h @ONLY)
 
 add_library(engine STATIC
+  checkpoint.cc
   cli.cc
+  config.cc
+  metrics.cc
+  plot.cc
+  progress.cc
+  rollout.cc
+  signals.cc
+  trainer.cc
 )
 target_include_directories(engine PUBLIC ${PROJECT_SOURCE_DIR}
                                   PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/include)
-target_link_libraries(engine PUBLIC vecenv PRIVATE CLI11::CLI11 fmt::fmt)
+target_link_libraries(engine PUBLIC vecenv algo io kernels
+                             PRIVATE CLI11::CLI11 fmt::fmt tomlplusplus::tomlplusplus)
 bsac_target_options(engine)
 
 add_executable(bsac main.cc)

@@ -3,10 +3,20 @@
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 
+#include <filesystem>
+#include <fstream>
+#include <functional>
 #include <ostream>
+#include <sstream>
 #include <stdexcept>
 
+#include "algo/bsn.h"
+#include "engine/config.h"
+#include "engine/plot.h"
+#include "engine/rollout.h"
+#include "engine/trainer.h"
 #include "engine/version.h"
+#include "vecenv/registry.h"
 
 namespace bsac::engine {
 namespace {
@@ -14,6 +24,89 @@ namespace {
 std::string VersionText(const vecenv::MujocoVersion& mujoco) {
   return fmt::format("bsac {} ({} build, {})\nMuJoCo {}\n", kEngineVersion, kBuildType,
                      kCompiler, vecenv::FormatMujocoVersion(mujoco.library));
+}
+
+std::string ReadText(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw std::invalid_argument("cannot read config file " + path);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// Train flags: each bound to a field of `flags`; after parsing, the ones given override the
+// configuration file.
+struct TrainFlags {
+  RunConfig flags;
+  std::string config_file;
+  bool quiet = false, verbose = false;
+  std::vector<std::pair<CLI::Option*, std::function<void(RunConfig&)>>> given;
+
+  template <typename T>
+  void Add(CLI::App* app, const std::string& name, T RunConfig::*field, const std::string& help) {
+    CLI::Option* opt = app->add_option(name, flags.*field, help)->capture_default_str();
+    given.emplace_back(opt, [this, field](RunConfig& dst) { dst.*field = flags.*field; });
+  }
+
+  void Register(CLI::App* app) {
+    app->add_option("--config", config_file, "TOML file with settings (flags given override it)")
+        ->check(CLI::ExistingFile);
+    Add(app, "--env", &RunConfig::env, "task, e.g. Hopper-v2 (see `bsac envs`)");
+    Add(app, "--bsn", &RunConfig::bsn, "BSN preset (see `bsac bsn list`) or TOML spec file");
+    Add(app, "--steps", &RunConfig::steps, "env steps in total");
+    Add(app, "--seed", &RunConfig::seed, "seed of every random draw");
+    Add(app, "--out", &RunConfig::out, "run folder (created; must not hold a run)");
+    Add(app, "--envs", &RunConfig::envs, "environments stepped together");
+    Add(app, "--threads", &RunConfig::threads, "threads (0: all cores)");
+    Add(app, "--updates-per-step", &RunConfig::updates_per_step, "gradient updates per env step");
+    Add(app, "--random-steps", &RunConfig::random_steps, "uniform-random steps before learning");
+    Add(app, "--truncation-as-termination", &RunConfig::truncation_as_termination,
+        "stop bootstrapping at time limits too (the reference repository's behaviour)");
+    Add(app, "--hidden", &RunConfig::hidden, "hidden width of every network (multiple of 16)");
+    Add(app, "--batch", &RunConfig::batch, "minibatch size");
+    Add(app, "--replay", &RunConfig::replay_capacity, "replay capacity in transitions");
+    Add(app, "--gamma", &RunConfig::gamma, "discount");
+    Add(app, "--tau", &RunConfig::tau, "target smoothing coefficient");
+    Add(app, "--actor-lr", &RunConfig::actor_lr, "actor learning rate");
+    Add(app, "--critic-lr", &RunConfig::critic_lr, "critic learning rate");
+    Add(app, "--alpha-lr", &RunConfig::alpha_lr, "temperature learning rate");
+    Add(app, "--entropy-weighting", &RunConfig::entropy_weighting,
+        "mean (the paper: alpha/m per node), sum, or per-node temperatures");
+    Add(app, "--auto-alpha", &RunConfig::auto_alpha, "tune the temperature");
+    Add(app, "--alpha", &RunConfig::initial_alpha, "initial (or fixed) temperature");
+    Add(app, "--max-grad-norm", &RunConfig::max_grad_norm, "gradient-norm clipping, 0: off");
+    Add(app, "--shard-size", &RunConfig::shard_size, "samples per update shard (fixed across thread counts)");
+    Add(app, "--eval-every", &RunConfig::eval_every, "env steps between evaluations and checkpoints");
+    Add(app, "--eval-episodes", &RunConfig::eval_episodes, "episodes per evaluation");
+    Add(app, "--keep-checkpoints", &RunConfig::keep_checkpoints, "checkpoints kept (plus the best)");
+    Add(app, "--save-replay", &RunConfig::save_replay, "dump the replay buffer with checkpoints");
+    Add(app, "--log-every", &RunConfig::log_every_seconds, "seconds between log lines without a terminal");
+    app->add_flag("-q,--quiet", quiet, "only errors and the final summary");
+    app->add_flag("-v,--verbose", verbose, "also a line per evaluation and checkpoint");
+  }
+
+  RunConfig Resolve() const {
+    RunConfig c;
+    if (!config_file.empty()) ApplyToml(ReadText(config_file), config_file, c);
+    for (const auto& [opt, apply] : given) {
+      if (opt->count() > 0) apply(c);
+    }
+    if (quiet) c.verbosity = 0;
+    if (verbose) c.verbosity = 2;
+    return c;
+  }
+};
+
+int ListEnvs(std::ostream& out) {
+  out << fmt::format("{:<26} {:>5} {:>4} {:>7} {:>5} {:>6}  {}\n", "task", "obs", "act", "dt",
+                     "skip", "steps", "action bounds");
+  for (const auto& name : vecenv::TaskNames()) {
+    const vecenv::TaskSpec s = vecenv::GetTaskSpec(name);
+    out << fmt::format("{:<26} {:>5} {:>4} {:>7.4f} {:>5} {:>6}  [{}, {}]\n", name, s.obs_size,
+                       s.action_size, s.dt, s.frame_skip, s.max_episode_steps, s.action_low[0],
+                       s.action_high[0]);
+  }
+  return 0;
 }
 
 }  // namespace
@@ -33,6 +126,61 @@ int RunCli(int argc, const char* const* argv, const vecenv::MujocoVersion& mujoc
                        "Print the engine and MuJoCo versions and exit");
   app.require_subcommand(0, 1);
 
+  CLI::App* train = app.add_subcommand("train", "Train BSAC (or SAC: --bsn sac) on a task");
+  TrainFlags train_flags;
+  train_flags.Register(train);
+
+  CLI::App* resume = app.add_subcommand("resume", "Continue a run from its latest checkpoint");
+  std::string resume_dir;
+  int resume_threads = 0;
+  resume->add_option("run", resume_dir, "run folder")->required();
+  resume->add_option("--threads", resume_threads, "threads (default: as the run was started)");
+
+  CLI::App* plot = app.add_subcommand("plot", "Draw the learning curves of runs on one picture");
+  std::vector<std::string> plot_runs;
+  std::string plot_out = "learning_curves.png", plot_title = "evaluation return";
+  plot->add_option("runs", plot_runs, "run folders (runs of the same task and BSN are averaged)")
+      ->required()
+      ->check(CLI::ExistingDirectory);
+  plot->add_option("-o,--out", plot_out, "PNG file")->capture_default_str();
+  plot->add_option("--title", plot_title, "title")->capture_default_str();
+
+  CLI::App* eval = app.add_subcommand("eval", "Evaluate a checkpoint's deterministic policy");
+  std::string eval_checkpoint, eval_env;
+  int eval_episodes = 10, eval_threads = 0;
+  uint64_t eval_seed = 0;
+  eval->add_option("checkpoint", eval_checkpoint, "checkpoint file (.h5)")->required()->check(CLI::ExistingFile);
+  eval->add_option("--episodes", eval_episodes, "episodes")->capture_default_str();
+  eval->add_option("--env", eval_env, "task (default: the checkpoint's)");
+  eval->add_option("--seed", eval_seed, "seed of the episodes' reset noise")->capture_default_str();
+  eval->add_option("--threads", eval_threads, "threads (0: all cores)");
+
+  CLI::App* rollout = app.add_subcommand("rollout", "Record a trajectory file (HDF5, bsac-rollout)");
+  RolloutOptions rollout_options;
+  rollout->add_option("--env", rollout_options.env, "task (default with --checkpoint: its task)");
+  rollout->add_option("--steps", rollout_options.steps, "env steps")->capture_default_str();
+  rollout->add_option("--seed", rollout_options.seed, "seed")->capture_default_str();
+  rollout->add_option("--out", rollout_options.out, "output file (.h5)")->required();
+  rollout->add_option("--checkpoint", rollout_options.checkpoint,
+                      "drive the env by this checkpoint's policy (default: uniform random actions)")
+      ->check(CLI::ExistingFile);
+  rollout->add_flag("--deterministic", rollout_options.deterministic, "policy mean instead of samples");
+
+  CLI::App* envs = app.add_subcommand("envs", "List the tasks with their sizes");
+
+  CLI::App* bsn = app.add_subcommand("bsn", "BSN specifications");
+  bsn->require_subcommand(1);
+  CLI::App* bsn_show = bsn->add_subcommand("show", "Print a spec as text or Graphviz dot");
+  std::string bsn_name;
+  std::string bsn_env;
+  int bsn_actions = 0;
+  bool bsn_dot = false;
+  bsn_show->add_option("spec", bsn_name, "preset name or TOML file")->required();
+  bsn_show->add_option("--env", bsn_env, "task whose action size the spec is checked against");
+  bsn_show->add_option("--actions", bsn_actions, "action size (instead of --env)");
+  bsn_show->add_flag("--dot", bsn_dot, "Graphviz dot instead of text");
+  CLI::App* bsn_list = bsn->add_subcommand("list", "List the presets");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForVersion&) {
@@ -42,10 +190,58 @@ int RunCli(int argc, const char* const* argv, const vecenv::MujocoVersion& mujoc
     // CLI11 sends --help to stdout (exit 0) and real errors to stderr (non-zero).
     return app.exit(e, out, err);
   }
-  if (app.get_subcommands().empty()) {
-    out << app.help();
-    return 0;
+
+  try {
+    if (*train) {
+      Trainer trainer(train_flags.Resolve(), stdout);
+      return trainer.Run();
+    }
+    if (*resume) return Trainer::Resume(resume_dir, stdout, resume_threads);
+    if (*plot) {
+      PlotSeriesPng(GroupRuns(plot_runs), plot_title, plot_out);
+      out << "bsac: wrote " << plot_out << "\n";
+      return 0;
+    }
+    if (*envs) return ListEnvs(out);
+    if (*eval) {
+      const EvalResult r = EvaluateCheckpoint(eval_checkpoint, eval_episodes, eval_env, eval_seed, eval_threads);
+      out << fmt::format("return {:.2f} +- {:.2f} (min {:.2f}, max {:.2f}) over {} episodes, mean length {:.1f}\n",
+                         r.mean, r.std, r.min, r.max, eval_episodes, r.mean_length);
+      return 0;
+    }
+    if (*rollout) {
+      const int64_t episodes = RunRollout(rollout_options);
+      out << "bsac: wrote " << rollout_options.steps << " steps (" << episodes
+          << " finished episodes) to " << rollout_options.out << "\n";
+      return 0;
+    }
+    if (*bsn_list) {
+      for (const auto& n : algo::BsnPresetNames()) out << n << "\n";
+      return 0;
+    }
+    if (*bsn_show) {
+      int actions = bsn_actions;
+      if (!bsn_env.empty()) actions = vecenv::GetTaskSpec(bsn_env).action_size;
+      if (actions <= 0) {
+        // Presets of the paper know their task; others need a size.
+        for (const auto& [preset, size] : std::vector<std::pair<std::string, int>>{
+                 {"hopper-3p", 3}, {"walker2d-5p", 6}, {"humanoid-3p", 17}, {"humanoid-5p", 17}, {"humanoid-9p", 17}}) {
+          if (bsn_name == preset) actions = size;
+        }
+      }
+      if (actions <= 0) {
+        err << "bsac: give --env TASK or --actions N to check '" << bsn_name << "' against\n";
+        return 2;
+      }
+      const algo::BsnSpec spec = algo::LoadBsn(bsn_name, actions);
+      out << (bsn_dot ? spec.ToDot() : spec.ToText());
+      return 0;
+    }
+  } catch (const std::exception& e) {
+    err << "bsac: " << e.what() << "\n";
+    return 2;
   }
+  out << app.help();
   return 0;
 }
 

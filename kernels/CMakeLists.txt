@@ -6,6 +6,7 @@ add_library(kernels STATIC
   activation.cc
   adam.cc
   dense.cc
+  fma_peak.cc
   gemm.cc
   loss.cc
   param_arena.cc

@@ -11,8 +11,9 @@ Adam::Adam(int64_t size, AdamConfig config)
 
 double Adam::Step(float* params, float* grad) {
   const int64_t n = size();
-  const double norm = std::sqrt(SquaredNorm(grad, n));
+  double norm = 0.0;
   if (config_.max_grad_norm > 0.0) {
+    norm = std::sqrt(SquaredNorm(grad, n));
     const double coef = config_.max_grad_norm / (norm + 1e-6);
     if (coef < 1.0) {
       const float c = static_cast<float>(coef);

@@ -25,7 +25,8 @@ class Adam {
   Adam(int64_t size, AdamConfig config);
 
   // One step on params[size] with grad[size]. Clipping (if on) scales grad in place.
-  // Returns the gradient's global L2 norm before clipping.
+  // With clipping on, returns the gradient's global L2 norm before clipping; else 0 (the norm is
+  // not computed).
   double Step(float* params, float* grad);
 
   const AdamConfig& config() const { return config_; }

@@ -24,6 +24,7 @@ endfunction()
 add_subdirectory(kernels)
 add_subdirectory(vecenv)
 add_subdirectory(algo)
+add_subdirectory(io)
 add_subdirectory(engine)
 
 # Debian's interpreter, which sees Debian's python3-numpy and python3-h5py.

@@ -4,6 +4,7 @@
 //
 // Compile definitions: BSAC_ASSET_DIR (our assets) and BSAC_REFERENCE_DIR (gym's files).
 
+#include <mujoco/mjxmacro.h>
 #include <mujoco/mujoco.h>
 
 #include <gtest/gtest.h>
@@ -98,6 +99,17 @@ class ModelDiff {
     CompareExact(name, ours, ref, n, k);
   }
 
+  // A single value (a size or an option), compared like one array element.
+  template <typename T>
+  void CompareScalar(const char* name, T ours, T ref) {
+    const std::size_t before = differences_.size();
+    Compare(name, &ours, &ref, 1, 1);
+    if (differences_.size() > before) {
+      std::string& line = differences_.back();
+      line.erase(line.find("[0]"), 3);
+    }
+  }
+
   // Names of n objects of one type, in id order; unnamed objects compare as "".
   void CompareNames(const char* what, const mjModel& ours, const mjModel& ref, mjtObj type,
                     int n) {
@@ -141,7 +153,7 @@ class ModelDiff {
 std::vector<std::string> DiffModels(const mjModel& ours, const mjModel& ref) {
   ModelDiff diff;
 
-#define BSAC_SIZE(field) diff.Compare(#field, &ours.field, &ref.field, 1)
+#define BSAC_SIZE(field) diff.CompareScalar(#field, ours.field, ref.field)
   BSAC_SIZE(nq);
   BSAC_SIZE(nv);
   BSAC_SIZE(nu);
@@ -168,7 +180,7 @@ std::vector<std::string> DiffModels(const mjModel& ours, const mjModel& ref) {
   if (!diff.differences().empty()) return diff.differences();
 
   // Every scalar and vector field of mjOption.
-#define X(type, name) diff.Compare("opt." #name, &ours.opt.name, &ref.opt.name, 1);
+#define X(type, name) diff.CompareScalar<type>("opt." #name, ours.opt.name, ref.opt.name);
   MJOPTION_SCALARS
 #undef X
 #define X(name, size) diff.Compare("opt." #name, ours.opt.name, ref.opt.name, size);
@@ -400,22 +412,19 @@ TEST(ModelDiffTest, ReportsPerturbedCopy) {
   EXPECT_EQ(differences[0].rfind("jnt_limited[3]: ", 0), 0u) << differences[0];
   copy->jnt_limited[3] = model->jnt_limited[3];
 
-  copy->names[copy->name_actuatoradr[0]] = '?';
-  // Hopper's actuators are unnamed; rename a joint instead if that is so.
-  if (model->names[model->name_actuatoradr[0]] == '\0') {
-    copy->names[copy->name_actuatoradr[0]] = '\0';
-    copy->names[copy->name_jntadr[0]] = 'X';
-  }
+  const char saved = copy->names[copy->name_jntadr[0]];
+  copy->names[copy->name_jntadr[0]] = 'X';  // "rootx" becomes "Xootx".
   differences = DiffModels(*copy, *model);
   ASSERT_EQ(differences.size(), 1u) << Describe(differences);
-  EXPECT_NE(differences[0].find(" name[0]: "), std::string::npos) << differences[0];
+  EXPECT_EQ(differences[0], "joint name[0]: ours \"Xootx\", reference \"rootx\"");
+  copy->names[copy->name_jntadr[0]] = saved;
 
   // A size mismatch stops the comparison before any array is read.
   copy->nu -= 1;
   differences = DiffModels(*copy, *model);
   copy->nu += 1;
   ASSERT_FALSE(differences.empty());
-  EXPECT_EQ(differences[0], "nu[0]: ours 2, reference 3");
+  EXPECT_EQ(differences[0], "nu: ours 2, reference 3");
 }
 
 }  // namespace

@@ -1,0 +1,86 @@
+#include "engine/metrics.h"
+
+#include <fmt/format.h>
+
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+#include <sys/stat.h>
+
+namespace bsac::engine {
+namespace {
+constexpr const char* kFixedHeader =
+    "kind,step,wall_seconds,episode,return,length,eval_std,eval_min,eval_max,critic_loss,"
+    "actor_loss,alpha_loss,mean_q";
+}
+
+MetricsFile::MetricsFile(const std::string& path, const std::vector<std::string>& node_names,
+                         int temperatures)
+    : path_(path), nodes_(static_cast<int>(node_names.size())), temperatures_(temperatures) {
+  struct stat st {};
+  const bool fresh = stat(path.c_str(), &st) != 0 || st.st_size == 0;
+  file_ = std::fopen(path.c_str(), "a");
+  if (file_ == nullptr) throw std::runtime_error("cannot write metrics file " + path);
+  if (fresh) {
+    std::string header = kFixedHeader;
+    if (temperatures == 1) {
+      header += ",alpha";
+    } else {
+      for (const auto& n : node_names) header += ",alpha_" + n;
+    }
+    for (const auto& n : node_names) header += ",entropy_" + n;
+    header += ",updates_per_s,env_steps_per_s\n";
+    std::fputs(header.c_str(), file_);
+    std::fflush(file_);
+  }
+}
+
+MetricsFile::~MetricsFile() {
+  if (file_ != nullptr) std::fclose(file_);
+}
+
+void MetricsFile::Write(const MetricsRow& r) {
+  std::string line = fmt::format("{},{},{:.3f},{},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g}",
+                                 r.kind, r.step, r.wall_seconds, r.episode, r.value, r.length,
+                                 r.eval_std, r.eval_min, r.eval_max, r.critic_loss, r.actor_loss,
+                                 r.alpha_loss, r.mean_q);
+  for (int i = 0; i < temperatures_; ++i) {
+    line += fmt::format(",{:.6g}", i < static_cast<int>(r.alpha.size()) ? r.alpha[i] : 0.0);
+  }
+  for (int i = 0; i < nodes_; ++i) {
+    line += fmt::format(",{:.6g}", i < static_cast<int>(r.entropy.size()) ? r.entropy[i] : 0.0);
+  }
+  line += fmt::format(",{:.4g},{:.4g}\n", r.updates_per_second, r.env_steps_per_second);
+  std::fputs(line.c_str(), file_);
+  std::fflush(file_);
+}
+
+void ReadMetrics(const std::string& path, Curve* eval, Curve* train) {
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error("cannot read metrics file " + path);
+  std::string header;
+  std::getline(in, header);
+  if (header.rfind(kFixedHeader, 0) != 0) {
+    throw std::runtime_error(path + " is not a bsac metrics.csv (unexpected header)");
+  }
+  std::string line;
+  while (std::getline(in, line)) {
+    std::istringstream s(line);
+    std::string kind, step, wall, episode, value;
+    if (!std::getline(s, kind, ',') || !std::getline(s, step, ',') || !std::getline(s, wall, ',') ||
+        !std::getline(s, episode, ',') || !std::getline(s, value, ',')) {
+      continue;  // a line cut by a crash
+    }
+    Curve* c = kind == "eval" ? eval : kind == "train" ? train : nullptr;
+    if (c == nullptr) continue;
+    try {
+      const double st = std::stod(step), v = std::stod(value);
+      c->step.push_back(st);
+      c->value.push_back(v);
+    } catch (const std::exception&) {
+      continue;
+    }
+  }
+}
+
+}  // namespace bsac::engine

@@ -1,0 +1,26 @@
+// Learning-curve pictures (PNG) drawn by gnuplot from the runs' metrics.csv.
+#pragma once
+
+#include <string>
+#include <vector>
+
+namespace bsac::engine {
+
+struct PlotSeries {
+  std::string label;               // legend entry
+  std::vector<std::string> runs;   // run folders; several = seeds, drawn as mean and a band
+};
+
+// One run: evaluation return against env steps, training returns as dots behind.
+// Writes `png`; throws std::runtime_error (with what to install) when gnuplot fails.
+void PlotRun(const std::string& run_dir, const std::string& title, const std::string& png);
+
+// Several series on one picture; a series of several runs is drawn as the mean of their
+// evaluation returns at the steps all of them reached, with a band of one standard deviation.
+void PlotSeriesPng(const std::vector<PlotSeries>& series, const std::string& title,
+                   const std::string& png);
+
+// Groups run folders into series by the (env, bsn) of each run's config.toml.
+std::vector<PlotSeries> GroupRuns(const std::vector<std::string>& runs);
+
+}  // namespace bsac::engine

@@ -1,0 +1,64 @@
+// The trainer: collect with the pool, learn from the replay, evaluate, write metrics, pictures
+// and checkpoints.
+//
+// Data flow of one iteration (E envs):
+//   obs[E x O] -> actions (uniform before learning starts, else BsacLearner::Act) -> scale to
+//   the task's bounds -> Pool::Step -> ReplayBuffer::Add -> updates_per_step * E x
+//   (ReplayBuffer::Sample -> BsacLearner::Update) -> every eval_every steps: Evaluate,
+//   metrics.csv, learning_curve.png, checkpoint.
+// Every random draw is a pure function of (seed, step or update index), so a run is
+// reproducible for a given seed and thread count, and resumable exactly from a checkpoint with
+// its replay dump.
+#pragma once
+
+#include <cstdio>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "engine/config.h"
+
+namespace bsac::engine {
+
+struct EvalResult {
+  std::vector<double> returns, lengths;
+  double mean = 0, std = 0, min = 0, max = 0, mean_length = 0;
+};
+
+// Exit codes of Run().
+inline constexpr int kExitDone = 0;       // finished, or stopped by a signal with a checkpoint
+inline constexpr int kExitDiverged = 3;   // NaN or infinity in a loss or the parameters
+
+// `bsac eval`: loads a checkpoint and evaluates its deterministic policy on `episodes` episodes
+// of `task` (empty: the checkpoint's task).
+EvalResult EvaluateCheckpoint(const std::string& checkpoint, int episodes, const std::string& task,
+                              uint64_t seed, int threads);
+
+class Trainer {
+ public:
+  // Checks the configuration, the task and the BSN against each other; throws
+  // std::invalid_argument with what to change. Creates nothing yet.
+  Trainer(RunConfig config, std::FILE* log);
+  ~Trainer();
+
+  // A new run into config.out (which must not hold a run already).
+  int Run();
+  // Continues the run in `run_dir` from its latest checkpoint to its planned steps.
+  static int Resume(const std::string& run_dir, std::FILE* log, int threads_override = 0);
+
+  const RunConfig& config() const;
+  // Deterministic evaluation of the current actor on `episodes` fresh episodes.
+  EvalResult Evaluate(int episodes, uint64_t eval_index);
+
+  struct State;  // defined in trainer.cc
+
+ private:
+  friend EvalResult EvaluateCheckpoint(const std::string&, int, const std::string&, uint64_t, int);
+  std::unique_ptr<State> s_;
+  int Loop();
+  // Writes checkpoint (and replay dump) for the current state; `session_seconds` of this session.
+  void Checkpoint(double session_seconds);
+};
+
+
+}  // namespace bsac::engine

@@ -1,0 +1,106 @@
+#include "kernels/fma_peak.h"
+
+#include <immintrin.h>
+#include <time.h>
+
+#include <algorithm>
+#include <cstdint>
+#include <thread>
+#include <vector>
+
+namespace bsac::kernels {
+namespace {
+
+// ---------------------------------------------------------------------------------------------
+// FMA peak: kAccumulators independent vector FMA chains, register-only, at full vector width.
+// flops = iterations * kAccumulators * 2 * lanes.
+#if defined(__AVX512F__)
+using Vec = __m512;
+constexpr int kLanes = 16;
+inline Vec Broadcast(float v) { return _mm512_set1_ps(v); }
+inline Vec Fma(Vec a, Vec b, Vec c) { return _mm512_fmadd_ps(a, b, c); }
+inline Vec Add(Vec a, Vec b) { return _mm512_add_ps(a, b); }
+inline float HorizontalSum(Vec v) {
+  alignas(64) float lanes[16];
+  _mm512_store_ps(lanes, v);
+  float s = 0.0f;
+  for (float x : lanes) s += x;
+  return s;
+}
+constexpr const char* kVectorNameValue = "AVX-512";
+#else
+using Vec = __m256;
+constexpr int kLanes = 8;
+inline Vec Broadcast(float v) { return _mm256_set1_ps(v); }
+inline Vec Fma(Vec a, Vec b, Vec c) { return _mm256_fmadd_ps(a, b, c); }
+inline Vec Add(Vec a, Vec b) { return _mm256_add_ps(a, b); }
+inline float HorizontalSum(Vec v) {
+  alignas(32) float lanes[8];
+  _mm256_store_ps(lanes, v);
+  float s = 0.0f;
+  for (float x : lanes) s += x;
+  return s;
+}
+constexpr const char* kVectorNameValue = "AVX2";
+#endif
+// Two FMA pipes x 4-cycle latency need 8 chains; 16 leaves slack and still fits the registers.
+constexpr int kAccumulators = 16;
+constexpr double kFlopsPerFmaIteration = 2.0 * kLanes * kAccumulators;
+
+volatile float g_fma_multiplier = 0.999999f;  // volatile: no constant folding of the chains.
+volatile float g_fma_addend = 1e-6f;
+volatile float g_fma_sink = 0.0f;
+
+void FmaChainsImpl(int64_t iterations) {
+  const Vec a = Broadcast(g_fma_multiplier), b = Broadcast(g_fma_addend);
+  Vec acc[kAccumulators];
+  for (int j = 0; j < kAccumulators; ++j) acc[j] = Broadcast(0.001f * static_cast<float>(j));
+  for (int64_t i = 0; i < iterations; ++i) {
+    for (int j = 0; j < kAccumulators; ++j) acc[j] = Fma(acc[j], a, b);
+  }
+  Vec total = acc[0];
+  for (int j = 1; j < kAccumulators; ++j) total = Add(total, acc[j]);
+  g_fma_sink = HorizontalSum(total);
+}
+
+double ProcessCpuSeconds() {
+  timespec t{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+}
+
+// Best of several ~20 ms trials, in GFLOP/s of CPU time (as the benchmark rows are timed).
+double MeasureFmaPeakGflopsImpl() {
+  constexpr int64_t kIterations = int64_t{1} << 23;
+  constexpr int kTrials = 12;
+  FmaChainsImpl(kIterations);  // warm up: clocks and caches.
+  double best = 0.0;
+  for (int t = 0; t < kTrials; ++t) {
+    const double start = ProcessCpuSeconds();
+    FmaChainsImpl(kIterations);
+    const double seconds = ProcessCpuSeconds() - start;
+    best = std::max(best, kFlopsPerFmaIteration * static_cast<double>(kIterations) / seconds);
+  }
+  return best * 1e-9;
+}
+
+}  // namespace
+
+double MeasureFmaPeakGflops() { return MeasureFmaPeakGflopsImpl(); }
+
+double MeasureFmaPeakGflops(int threads) {
+  if (threads <= 1) return MeasureFmaPeakGflops();
+  std::vector<double> each(threads);
+  std::vector<std::thread> pool;
+  for (int t = 0; t < threads; ++t) pool.emplace_back([&each, t] { each[t] = MeasureFmaPeakGflops(); });
+  for (auto& th : pool) th.join();
+  double sum = 0;
+  for (double v : each) sum += v;
+  return sum;
+}
+
+const char* FmaVectorName() { return kVectorNameValue; }
+void FmaChains(int64_t iterations) { FmaChainsImpl(iterations); }
+double FmaFlopsPerIteration() { return kFlopsPerFmaIteration; }
+
+}  // namespace bsac::kernels

@@ -1,0 +1,20 @@
+// The core's FMA peak: a register-only loop of independent fused multiply-adds at full vector
+// width (AVX-512 where compiled for it, else AVX2). It is the physical ceiling that benchmarks
+// report their GFLOP/s against (peak_frac), measured in the same run.
+#pragma once
+
+#include <cstdint>
+
+namespace bsac::kernels {
+
+// Best of several short trials, GFLOP/s of one thread's CPU time.
+double MeasureFmaPeakGflops();
+// The same with `threads` threads at once, summed (the ceiling of a multi-threaded update).
+double MeasureFmaPeakGflops(int threads);
+// "AVX-512" or "AVX2".
+const char* FmaVectorName();
+// The loop itself, `iterations` times (for timing it in a benchmark harness), and its flops.
+void FmaChains(int64_t iterations);
+double FmaFlopsPerIteration();
+
+}  // namespace bsac::kernels

@@ -1,0 +1,140 @@
+// Clean stops and exact resumes, with the real `bsac` binary.
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <fcntl.h>
+
+#include <chrono>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <thread>
+
+#include "algo/bsac.h"
+#include "engine/checkpoint.h"
+#include "engine/config.h"
+#include "tests/support/process.h"
+
+extern char** environ;
+
+namespace bsac::engine {
+namespace {
+
+namespace fs = std::filesystem;
+using bsac::testing::BsacBinary;
+using bsac::testing::RunProcess;
+
+std::vector<std::string> TrainArgs(const fs::path& out, int steps) {
+  return {BsacBinary(), "train", "--env", "Hopper-v2", "--bsn", "hopper-3p", "--hidden", "32",
+          "--batch", "64", "--steps", std::to_string(steps), "--random-steps", "500",
+          "--eval-every", "1000", "--eval-episodes", "2", "--threads", "2", "--seed", "3",
+          "--out", out.string(), "--log-every", "0.2"};
+}
+
+fs::path Fresh(const std::string& name) {
+  const fs::path dir = fs::path(::testing::TempDir()) / name;
+  fs::remove_all(dir);
+  return dir;
+}
+
+// Every parameter of a run's latest checkpoint, loaded into a learner.
+std::vector<float> FinalParameters(const fs::path& run) {
+  const auto latest = CheckpointKeeper::Latest((run / "checkpoints").string());
+  EXPECT_TRUE(latest.has_value()) << run;
+  const CheckpointInfo info = ReadCheckpointInfo(*latest);
+  RunConfig config;
+  ApplyToml(info.config_toml, "config", config);
+  algo::BsacLearner learner(algo::ParseBsnToml(info.bsn_toml, 3, "checkpoint"), 11, {1, 1, 1},
+                            config.LearnerConfig(), 1);
+  LoadCheckpoint(*latest, learner, nullptr);
+  std::vector<float> all;
+  for (auto* a : {&learner.actor_params(), &learner.critic_params(), &learner.critic_target_params()}) {
+    all.insert(all.end(), a->data(), a->data() + a->size());
+  }
+  all.insert(all.end(), learner.log_alpha().begin(), learner.log_alpha().end());
+  return all;
+}
+
+// Starts `argv` with output to `log`; returns its pid.
+pid_t Spawn(const std::vector<std::string>& argv, const fs::path& log) {
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_addopen(&actions, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  posix_spawn_file_actions_adddup2(&actions, 1, 2);
+  std::vector<char*> args;
+  for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
+  args.push_back(nullptr);
+  pid_t pid = 0;
+  EXPECT_EQ(posix_spawn(&pid, args[0], &actions, nullptr, args.data(), environ), 0);
+  posix_spawn_file_actions_destroy(&actions);
+  return pid;
+}
+
+std::string Read(const fs::path& p) {
+  std::ifstream in(p);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// The step of the last "step N/M" progress line.
+long LastLoggedStep(const std::string& log) {
+  const size_t at = log.rfind("step ");
+  if (at == std::string::npos) return 0;
+  return std::strtol(log.c_str() + at + 5, nullptr, 10);
+}
+
+// SIGTERM mid-run: the step finishes, a loadable checkpoint is written, the exit code is 0 and
+// the message says how to resume. Resuming then ends with exactly the parameters of the same
+// run left alone.
+TEST(Resume, SigtermThenResumeEqualsTheUninterruptedRun) {
+  const fs::path whole = Fresh("resume_whole"), cut = Fresh("resume_cut");
+  const auto r = RunProcess(TrainArgs(whole, 3000));
+  ASSERT_EQ(r.exit_code, 0) << r.err << r.out;
+
+  const fs::path log = fs::path(::testing::TempDir()) / "resume_cut.log";
+  const pid_t pid = Spawn(TrainArgs(cut, 3000), log);
+  // Wait until it is learning past its first checkpoint (its log lines say which step it is
+  // at), then stop it between two checkpoints.
+  for (int i = 0; i < 1200 && LastLoggedStep(Read(log)) < 1300; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  kill(pid, SIGTERM);
+  int status = 0;
+  waitpid(pid, &status, 0);
+  ASSERT_TRUE(WIFEXITED(status)) << Read(log);
+  EXPECT_EQ(WEXITSTATUS(status), 0) << Read(log);
+  const std::string text = Read(log);
+  EXPECT_NE(text.find("bsac resume " + cut.string()), std::string::npos) << text;
+  const auto latest = CheckpointKeeper::Latest((cut / "checkpoints").string());
+  ASSERT_TRUE(latest.has_value());
+  const CheckpointInfo stopped = ReadCheckpointInfo(*latest);
+  EXPECT_GT(stopped.step, 1000);
+  EXPECT_LT(stopped.step, 3000) << "the run ended before the signal; the test proves nothing";
+
+  const auto resumed = RunProcess({BsacBinary(), "resume", cut.string()});
+  ASSERT_EQ(resumed.exit_code, 0) << resumed.err << resumed.out;
+  EXPECT_NE(resumed.out.find("continues exactly"), std::string::npos) << resumed.out;
+  const auto a = FinalParameters(whole), b = FinalParameters(cut);
+  ASSERT_EQ(a.size(), b.size());
+  EXPECT_EQ(std::memcmp(a.data(), b.data(), a.size() * sizeof(float)), 0);
+}
+
+TEST(Resume, AFolderWithoutACheckpointIsAClearError) {
+  const fs::path dir = Fresh("resume_empty");
+  fs::create_directories(dir);
+  auto r = RunProcess({BsacBinary(), "resume", dir.string()});
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.err.find("not a run folder"), std::string::npos) << r.err;
+  std::ofstream(dir / "config.toml") << "env = \"Hopper-v2\"\n";
+  r = RunProcess({BsacBinary(), "resume", dir.string()});
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.err.find("no checkpoint"), std::string::npos) << r.err;
+}
+
+}  // namespace
+}  // namespace bsac::engine

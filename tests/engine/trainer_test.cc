@@ -1,0 +1,118 @@
+#include "engine/trainer.h"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "engine/metrics.h"
+#include "tests/support/process.h"
+
+namespace bsac::engine {
+namespace {
+
+namespace fs = std::filesystem;
+using bsac::testing::BsacBinary;
+using bsac::testing::RunProcess;
+
+fs::path FreshDir(const std::string& name) {
+  const fs::path dir = fs::path(::testing::TempDir()) / name;
+  fs::remove_all(dir);
+  return dir;
+}
+
+RunConfig SmallHopper(const fs::path& out) {
+  RunConfig c;
+  c.env = "Hopper-v2";
+  c.bsn = "hopper-3p";
+  c.hidden = 64;
+  c.batch = 128;
+  c.steps = 6000;
+  c.random_steps = 1000;
+  c.eval_every = 3000;
+  c.eval_episodes = 5;
+  c.threads = 2;
+  c.actor_lr = c.critic_lr = 1e-3;
+  c.out = out.string();
+  c.verbosity = 0;
+  return c;
+}
+
+// A few thousand steps with small networks beat a random policy clearly. Both are measured:
+// the random policy's return comes from the run's own warm-up episodes (uniform actions).
+TEST(Trainer, LearnsBeyondARandomPolicyOnHopper) {
+  const fs::path dir = FreshDir("trainer_learns");
+  Trainer trainer(SmallHopper(dir), stdout);
+  ASSERT_EQ(trainer.Run(), kExitDone);
+  Curve eval, train;
+  ReadMetrics((dir / "metrics.csv").string(), &eval, &train);
+  double random_sum = 0;
+  int random_count = 0;
+  for (size_t i = 0; i < train.step.size(); ++i) {
+    if (train.step[i] <= 1000) {
+      random_sum += train.value[i];
+      ++random_count;
+    }
+  }
+  ASSERT_GT(random_count, 5);
+  ASSERT_EQ(eval.value.size(), 2u);
+  const double random_return = random_sum / random_count;
+  EXPECT_GT(eval.value.back(), 3 * random_return + 50) << "random policy: " << random_return;
+  EXPECT_TRUE(fs::exists(dir / "config.toml"));
+  EXPECT_TRUE(fs::exists(dir / "learning_curve.png"));
+}
+
+TEST(Trainer, SameSeedSameMetrics) {
+  auto run = [](const std::string& name) {
+    const fs::path dir = FreshDir(name);
+    RunConfig c = SmallHopper(dir);
+    c.steps = 1600;
+    c.random_steps = 800;
+    c.eval_every = 800;
+    Trainer(c, stdout).Run();
+    Curve eval, train;
+    ReadMetrics((dir / "metrics.csv").string(), &eval, &train);
+    return std::make_pair(eval.value, train.value);
+  };
+  EXPECT_EQ(run("trainer_seed_a"), run("trainer_seed_b"));
+}
+
+TEST(BsacTrain, BadInputFailsCleanlyAndWritesNothing) {
+  const fs::path dir = FreshDir("trainer_bad");
+  struct Case {
+    std::vector<std::string> args;
+    std::string message;
+  };
+  const std::vector<Case> cases = {
+      {{"--env", "Hopper-v9"}, "Hopper-v2"},              // the known names are listed
+      {{"--env", "Walker2d-v2", "--bsn", "hopper-3p"}, "hopper-3p"},
+      {{"--bsn", "nonsense"}, "unknown BSN preset"},
+      {{"--hidden", "100"}, "multiple of 16"},
+      {{"--steps", "ten"}, "steps"},
+      {{"--entropy-weighting", "median"}, "median"},
+  };
+  for (const auto& c : cases) {
+    std::vector<std::string> argv = {BsacBinary(), "train", "--out", dir.string()};
+    argv.insert(argv.end(), c.args.begin(), c.args.end());
+    const auto r = RunProcess(argv);
+    EXPECT_NE(r.exit_code, 0) << c.args[0];
+    EXPECT_NE(r.err.find(c.message), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(dir)) << "a failed start left " << dir;
+  }
+  // An output folder that cannot be created.
+  const auto r = RunProcess({BsacBinary(), "train", "--out", "/proc/bsac-run", "--steps", "10"});
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.err.find("/proc/bsac-run"), std::string::npos) << r.err;
+}
+
+TEST(BsacTrain, RefusesAFolderThatHoldsARun) {
+  const fs::path dir = FreshDir("trainer_twice");
+  fs::create_directories(dir);
+  std::ofstream(dir / "config.toml") << "steps = 1\n";
+  const auto r = RunProcess({BsacBinary(), "train", "--out", dir.string(), "--steps", "10"});
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.err.find("bsac resume"), std::string::npos) << r.err;
+}
+
+}  // namespace
+}  // namespace bsac::engine
