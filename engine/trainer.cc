@@ -196,8 +196,7 @@ int Trainer::Run() {
   std::copy(s.pool->obs().begin(), s.pool->obs().end(), s.obs.begin());
   s.progress->Message(fmt::format("bsac: training {} on {} with BSN '{}' ({} nodes), {} steps, seed {}, "
                                   "{} env(s), {} thread(s); run folder {}",
-                                  ToString(c.LearnerConfig().weighting) == "mean" ? "BSAC" : "BSAC",
-                                  c.env, s.bsn.name(), s.bsn.num_nodes(), c.steps, c.seed, c.envs,
+                                  s.bsn.num_nodes() == 1 ? "SAC" : "BSAC", c.env, s.bsn.name(), s.bsn.num_nodes(), c.steps, c.seed, c.envs,
                                   c.ResolvedThreads(), c.out));
   return Loop();
 }
@@ -205,7 +204,7 @@ int Trainer::Run() {
 int Trainer::Loop() {
   State& s = *s_;
   const RunConfig& c = s.config;
-  const int e_count = c.envs, a = s.spec.action_size, o = s.spec.obs_size;
+  const int e_count = c.envs, a = s.spec.action_size;
   InstallStopSignals();
   const double start = Now();
   double rate_time = start;
@@ -213,6 +212,23 @@ int Trainer::Loop() {
   double env_rate = 0, update_rate = 0;
   const int64_t learning_starts = std::max<int64_t>(c.random_steps, c.batch);
   std::vector<uint8_t> terminated(e_count);
+  // A metrics row with the counters, the last update's statistics and the rates filled in.
+  auto metrics_row = [&](const char* kind) {
+    MetricsRow row;
+    row.kind = kind;
+    row.step = s.step;
+    row.wall_seconds = s.wall_offset + Now() - start;
+    row.episode = s.episodes;
+    row.critic_loss = s.last_stats.critic_loss;
+    row.actor_loss = s.last_stats.actor_loss;
+    row.alpha_loss = s.last_stats.alpha_loss;
+    row.mean_q = s.last_stats.mean_q;
+    row.alpha = s.last_stats.alpha;
+    row.entropy = s.last_stats.entropy;
+    row.updates_per_second = update_rate;
+    row.env_steps_per_second = env_rate;
+    return row;
+  };
   auto progress_state = [&] {
     return ProgressState{s.step, c.steps, env_rate, update_rate, s.last_train_return,
                          s.last_eval_return, s.wall_offset + Now() - start};
@@ -265,21 +281,9 @@ int Trainer::Loop() {
       if (!s.pool->terminated()[e] && !s.pool->truncated()[e]) continue;
       ++s.episodes;
       s.last_train_return = s.pool->episode_return()[e];
-      MetricsRow row;
-      row.kind = "train";
-      row.step = s.step;
-      row.wall_seconds = s.wall_offset + Now() - start;
-      row.episode = s.episodes;
+      MetricsRow row = metrics_row("train");
       row.value = s.last_train_return;
       row.length = s.pool->episode_length()[e];
-      row.critic_loss = s.last_stats.critic_loss;
-      row.actor_loss = s.last_stats.actor_loss;
-      row.alpha_loss = s.last_stats.alpha_loss;
-      row.mean_q = s.last_stats.mean_q;
-      row.alpha = s.last_stats.alpha;
-      row.entropy = s.last_stats.entropy;
-      row.updates_per_second = update_rate;
-      row.env_steps_per_second = env_rate;
       s.metrics->Write(row);
     }
 
@@ -309,24 +313,12 @@ int Trainer::Loop() {
       const EvalResult r = Evaluate(c.eval_episodes, static_cast<uint64_t>(s.evals));
       if (c.eval_episodes > 0) {
         s.last_eval_return = r.mean;
-        MetricsRow row;
-        row.kind = "eval";
-        row.step = s.step;
-        row.wall_seconds = s.wall_offset + Now() - start;
-        row.episode = s.episodes;
+        MetricsRow row = metrics_row("eval");
         row.value = r.mean;
         row.length = r.mean_length;
         row.eval_std = r.std;
         row.eval_min = r.min;
         row.eval_max = r.max;
-        row.critic_loss = s.last_stats.critic_loss;
-        row.actor_loss = s.last_stats.actor_loss;
-        row.alpha_loss = s.last_stats.alpha_loss;
-        row.mean_q = s.last_stats.mean_q;
-        row.alpha = s.last_stats.alpha;
-        row.entropy = s.last_stats.entropy;
-        row.updates_per_second = update_rate;
-        row.env_steps_per_second = env_rate;
         s.metrics->Write(row);
         s.progress->Message(fmt::format("eval at step {}: return {:.1f} +- {:.1f} (min {:.1f}, max {:.1f}) "
                                         "over {} episodes, length {:.0f}",
@@ -357,7 +349,6 @@ int Trainer::Loop() {
   s.progress->Message(fmt::format("bsac: done, {} env steps, {} updates, last evaluation {:.1f}. Results in "
                                   "{}: metrics.csv, learning_curve.png, checkpoints/",
                                   s.step, s.updates, s.last_eval_return, c.out));
-  (void)o;
   return kExitDone;
 }
 

@@ -8,8 +8,9 @@ bsac_install_packages
 status=0
 if [ "${CI:-}" = "true" ]; then
   echo "== sanitizer build (address, undefined)"
+  # -O1 with line tables only: the usual sanitizer setting, and the quickest to compile.
   bsac_build build-asan -DBSAC_SANITIZE=ON -DBSAC_WERROR=ON -DBSAC_BUILD_BENCH=OFF \
-    -DCMAKE_BUILD_TYPE=RelWithDebInfo
+    -DCMAKE_BUILD_TYPE=None "-DCMAKE_CXX_FLAGS=-O1 -g1" "-DCMAKE_C_FLAGS=-O1 -g1"
   (cd build-asan && ctest --output-on-failure -j "$(nproc)" -LE no_sanitizer) || status=1
 fi
 

@@ -114,5 +114,24 @@ TEST(BsacTrain, RefusesAFolderThatHoldsARun) {
   EXPECT_NE(r.err.find("bsac resume"), std::string::npos) << r.err;
 }
 
+TEST(BsacEval, EvaluatesACheckpointAndRejectsAnotherTask) {
+  const fs::path dir = FreshDir("trainer_eval");
+  RunConfig c = SmallHopper(dir);
+  c.steps = 1200;
+  c.random_steps = 600;
+  c.eval_every = 600;
+  ASSERT_EQ(Trainer(c, stdout).Run(), kExitDone);
+  const std::string best = (dir / "checkpoints" / "best.h5").string();
+  auto r = RunProcess({BsacBinary(), "eval", best, "--episodes", "3"});
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("over 3 episodes"), std::string::npos) << r.out;
+  // The same policy evaluates identically (deterministic actions, seeded resets).
+  const auto again = RunProcess({BsacBinary(), "eval", best, "--episodes", "3"});
+  EXPECT_EQ(again.out, r.out);
+  r = RunProcess({BsacBinary(), "eval", best, "--env", "Walker2d-v2"});
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_FALSE(r.err.empty());
+}
+
 }  // namespace
 }  // namespace bsac::engine
