@@ -44,7 +44,10 @@ struct TrainFlags {
 
   template <typename T>
   void Add(CLI::App* app, const std::string& name, T RunConfig::*field, const std::string& help) {
-    CLI::Option* opt = app->add_option(name, flags.*field, help)->capture_default_str();
+    // The last of repeated flags wins, so that a wrapper script's defaults can be overridden.
+    CLI::Option* opt = app->add_option(name, flags.*field, help)
+                           ->capture_default_str()
+                           ->multi_option_policy(CLI::MultiOptionPolicy::TakeLast);
     given.emplace_back(opt, [this, field](RunConfig& dst) { dst.*field = flags.*field; });
   }
 

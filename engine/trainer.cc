@@ -346,9 +346,12 @@ int Trainer::Loop() {
   }
   s.progress->Update(progress_state(), true);
   s.progress->Finish();
-  s.progress->Message(fmt::format("bsac: done, {} env steps, {} updates, last evaluation {:.1f}. Results in "
+  s.progress->Message(fmt::format("bsac: done, {} env steps, {} updates, last evaluation {}. Results in "
                                   "{}: metrics.csv, learning_curve.png, checkpoints/",
-                                  s.step, s.updates, s.last_eval_return, c.out));
+                                  s.step, s.updates,
+                                  std::isfinite(s.last_eval_return) ? fmt::format("{:.1f}", s.last_eval_return) : "-",
+                                  c.out),
+                      0);
   return kExitDone;
 }
 

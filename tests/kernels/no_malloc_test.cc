@@ -31,7 +31,8 @@ TEST(NoMalloc, TheCheckIsArmed) {
 TEST(NoMalloc, ForwardBackwardAndAdamAllocateNothing) {
   const int n = 32, k = 20, batch = 16, a = 3;
   const auto w = RandomFloats(n * k, 1), b = RandomFloats(n, 2), x = RandomFloats(k * batch, 3),
-             obs = RandomFloats(batch * k, 4), noise = RandomFloats(a * batch, 5);
+             obs = RandomFloats(batch * k, 4), noise = RandomFloats(a * batch, 5),
+             target = RandomFloats(n * batch, 6);
   std::vector<float> y(n * batch), dx(k * batch), dw(n * k), db(n), act(a * batch),
       pre(a * batch), logp(batch), dm(a * batch), dls(a * batch), params(w), grad(w.size());
   Adam adam(static_cast<int64_t>(params.size()), AdamConfig{});
@@ -44,7 +45,7 @@ TEST(NoMalloc, ForwardBackwardAndAdamAllocateNothing) {
                       noise.data(), a, batch);
   TanhGaussianBackward(dm.data(), dls.data(), act.data(), logp.data(), act.data(),
                        y.data() + a * batch, noise.data(), a, batch);
-  MseLoss(y.data(), y.data(), x.data(), n * batch);
+  MseLoss(y.data(), y.data(), target.data(), n * batch);
   ReluBackward(y.data(), y.data(), y.data(), n * batch);
   DenseBackward(dx.data(), dw.data(), db.data(), y.data(), w.data(), x.data(), n, k, batch);
   StateProjectionBackward(dw.data(), db.data(), y.data(), obs.data(), n, k, batch);
