@@ -179,17 +179,24 @@ TEST_F(CheckpointTest, RoundTripRestoresEveryTensorAndAttribute) {
   }
 }
 
-TEST_F(CheckpointTest, WriteLoadWriteGivesTheSameBytes) {
+TEST_F(CheckpointTest, WriteLoadWriteGivesTheSameContents) {
   auto saved = MakeLearner(3);
   SaveCheckpoint(Path("a.h5"), *saved, MakeInfo());
   auto loaded = MakeLearner(4);
   CheckpointInfo info;
   LoadCheckpoint(Path("a.h5"), *loaded, &info);
   SaveCheckpoint(Path("b.h5"), *loaded, info);
-  const std::string a = ReadBytes(Path("a.h5")), b = ReadBytes(Path("b.h5"));
-  ASSERT_EQ(a.size(), b.size());
-  EXPECT_TRUE(a == b) << "first difference at byte "
-                      << (std::mismatch(a.begin(), a.end(), b.begin()).first - a.begin());
+  // Identical contents, as HDF5's own h5dump prints every group, dataset and attribute. (Not
+  // identical bytes: HDF5 1.10 places some metadata blocks differently from run to run, seen
+  // here in about 1 of 10 writes of the same contents.)
+  const auto dump_a = bsac::testing::RunProcess({"/usr/bin/h5dump", Path("a.h5")});
+  const auto dump_b = bsac::testing::RunProcess({"/usr/bin/h5dump", Path("b.h5")});
+  ASSERT_EQ(dump_a.exit_code, 0) << dump_a.err << " (h5dump is in Debian's hdf5-tools)";
+  ASSERT_EQ(dump_b.exit_code, 0) << dump_b.err;
+  // The first line names the file.
+  const std::string a = dump_a.out.substr(dump_a.out.find('\n')), b = dump_b.out.substr(dump_b.out.find('\n'));
+  EXPECT_GT(a.size(), 10000u);
+  EXPECT_TRUE(a == b) << "h5dump outputs differ";
 }
 
 TEST_F(CheckpointTest, LayoutIsReadableWithoutOurArenas) {
