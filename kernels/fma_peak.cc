@@ -63,9 +63,9 @@ void FmaChainsImpl(int64_t iterations) {
   g_fma_sink = HorizontalSum(total);
 }
 
-double ProcessCpuSeconds() {
+double ThreadCpuSeconds() {
   timespec t{};
-  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);  // per thread: several may measure at once
   return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
 }
 
@@ -76,9 +76,9 @@ double MeasureFmaPeakGflopsImpl() {
   FmaChainsImpl(kIterations);  // warm up: clocks and caches.
   double best = 0.0;
   for (int t = 0; t < kTrials; ++t) {
-    const double start = ProcessCpuSeconds();
+    const double start = ThreadCpuSeconds();
     FmaChainsImpl(kIterations);
-    const double seconds = ProcessCpuSeconds() - start;
+    const double seconds = ThreadCpuSeconds() - start;
     best = std::max(best, kFlopsPerFmaIteration * static_cast<double>(kIterations) / seconds);
   }
   return best * 1e-9;
