@@ -225,6 +225,13 @@ std::vector<std::string> BsnPresetNames() {
   return names;
 }
 
+int BsnPresetActionSize(const std::string& name) {
+  for (const auto& p : PaperPresets()) {
+    if (name == p.name) return p.action_size;
+  }
+  return 0;
+}
+
 BsnSpec MakeBsnPreset(const std::string& name, int action_size) {
   if (name == "sac") return BsnSpec("sac", {{"policy", Range(0, action_size), {}}}, action_size);
   if (name.rfind("independent-", 0) == 0) {

@@ -65,6 +65,10 @@ class BsnSpec {
 // Names accepted by MakeBsnPreset: the paper's presets, "sac", and "independent-K".
 std::vector<std::string> BsnPresetNames();
 
+// The action size a paper preset is written for (hopper-3p: 3, ...); 0 for "sac" and
+// "independent-K", which fit any task, and for unknown names.
+int BsnPresetActionSize(const std::string& name);
+
 // A preset for a task with `action_size` actions. The paper's presets need their task's action
 // size (hopper-3p: 3, walker2d-5p: 6, humanoid-*: 17); "sac" and "independent-K" fit any.
 // Throws std::invalid_argument for an unknown name (listing the known ones) or a misfit.

@@ -225,13 +225,7 @@ int RunCli(int argc, const char* const* argv, const vecenv::MujocoVersion& mujoc
     if (*bsn_show) {
       int actions = bsn_actions;
       if (!bsn_env.empty()) actions = vecenv::GetTaskSpec(bsn_env).action_size;
-      if (actions <= 0) {
-        // Presets of the paper know their task; others need a size.
-        for (const auto& [preset, size] : std::vector<std::pair<std::string, int>>{
-                 {"hopper-3p", 3}, {"walker2d-5p", 6}, {"humanoid-3p", 17}, {"humanoid-5p", 17}, {"humanoid-9p", 17}}) {
-          if (bsn_name == preset) actions = size;
-        }
-      }
+      if (actions <= 0) actions = algo::BsnPresetActionSize(bsn_name);  // presets know their task
       if (actions <= 0) {
         err << "bsac: give --env TASK or --actions N to check '" << bsn_name << "' against\n";
         return 2;

@@ -7,6 +7,7 @@
 #include "algo/bsac.h"
 #include "engine/checkpoint.h"
 #include "engine/config.h"
+#include "engine/trainer.h"
 #include "io/rollout_file.h"
 #include "kernels/rng.h"
 #include "vecenv/registry.h"
@@ -23,21 +24,8 @@ int64_t RunRollout(const RolloutOptions& options) {
   std::string task = options.env;
   std::unique_ptr<algo::BsacLearner> policy;
   if (!options.checkpoint.empty()) {
-    const CheckpointInfo info = ReadCheckpointInfo(options.checkpoint);
-    if (task.empty()) task = info.task_id;
-    RunConfig config;
-    ApplyToml(info.config_toml, options.checkpoint + ":/config", config);
-    const vecenv::TaskSpec spec = vecenv::GetTaskSpec(task);
-    std::vector<float> half;
-    for (int a = 0; a < spec.action_size; ++a) {
-      half.push_back(static_cast<float>((spec.action_high[a] - spec.action_low[a]) / 2));
-    }
-    algo::BsacConfig learner_config = config.LearnerConfig();
-    learner_config.seed = options.seed;
-    policy = std::make_unique<algo::BsacLearner>(
-        algo::ParseBsnToml(info.bsn_toml, spec.action_size, options.checkpoint + ":/bsn"),
-        spec.obs_size, half, learner_config, 1);
-    LoadCheckpoint(options.checkpoint, *policy, nullptr, options.env.empty() ? info.task_id : "");
+    if (task.empty()) task = ReadCheckpointInfo(options.checkpoint).task_id;
+    policy = LoadPolicy(options.checkpoint, options.env, options.seed, 1);
   } else if (task.empty()) {
     throw std::invalid_argument("rollout: give --env TASK (or --checkpoint FILE)");
   }

@@ -92,13 +92,15 @@ std::string LatestCheckpointName(const std::filesystem::path& dir) {
   return latest ? *latest : std::string("none (no checkpoint was written yet)");
 }
 
-Trainer::Trainer(RunConfig config, std::FILE* log) : s_(std::make_unique<State>()) {
+Trainer::Trainer(RunConfig config, std::FILE* log, const std::string& bsn_toml)
+    : s_(std::make_unique<State>()) {
   config.Validate();
   s_->config = std::move(config);
   s_->log = log;
   const RunConfig& c = s_->config;
   s_->spec = vecenv::GetTaskSpec(c.env);  // throws for an unknown task, listing the known ones
-  s_->bsn = algo::LoadBsn(c.bsn, s_->spec.action_size);
+  s_->bsn = bsn_toml.empty() ? algo::LoadBsn(c.bsn, s_->spec.action_size)
+                             : algo::ParseBsnToml(bsn_toml, s_->spec.action_size, c.bsn);
   for (int a = 0; a < s_->spec.action_size; ++a) {
     s_->center.push_back(static_cast<float>((s_->spec.action_high[a] + s_->spec.action_low[a]) / 2));
     s_->half.push_back(static_cast<float>((s_->spec.action_high[a] - s_->spec.action_low[a]) / 2));
@@ -476,7 +478,7 @@ int Trainer::Resume(const std::string& run_dir, std::FILE* log, int threads_over
   const auto latest = CheckpointKeeper::Latest((dir / "checkpoints").string());
   if (!latest) throw std::invalid_argument("run " + run_dir + " has no checkpoint to resume from");
 
-  Trainer t(config, log);
+  Trainer t(config, log, ReadCheckpointInfo(*latest).bsn_toml);
   State& s = *t.s_;
   Build(s);
   CheckpointInfo info;
@@ -526,19 +528,34 @@ int Trainer::Resume(const std::string& run_dir, std::FILE* log, int threads_over
   return t.Loop();
 }
 
-EvalResult EvaluateCheckpoint(const std::string& checkpoint, int episodes, const std::string& task,
-                              uint64_t seed, int threads) {
-  const CheckpointInfo info = ReadCheckpointInfo(checkpoint);
+// The run configuration and BSN of a checkpoint, retargeted to `task` (when given).
+static RunConfig CheckpointConfig(const std::string& checkpoint, const CheckpointInfo& info,
+                                  const std::string& task, uint64_t seed, int threads) {
   RunConfig config;
   ApplyToml(info.config_toml, checkpoint + ":/config", config);
   if (!task.empty()) config.env = task;
   config.threads = threads;
   config.seed = seed;
-  Trainer t(config, stdout);
-  Trainer::State& s = *t.s_;
-  s.learner = std::make_unique<algo::BsacLearner>(s.bsn, s.spec.obs_size, s.half, config.LearnerConfig(),
-                                                  config.ResolvedThreads());
-  LoadCheckpoint(checkpoint, *s.learner, nullptr, task.empty() ? info.task_id : "");
+  return config;
+}
+
+std::unique_ptr<algo::BsacLearner> LoadPolicy(const std::string& checkpoint, const std::string& task,
+                                              uint64_t seed, int threads) {
+  const CheckpointInfo info = ReadCheckpointInfo(checkpoint);
+  const RunConfig config = CheckpointConfig(checkpoint, info, task, seed, threads);
+  Trainer t(config, stdout, info.bsn_toml);
+  const Trainer::State& s = *t.s_;
+  auto learner = std::make_unique<algo::BsacLearner>(s.bsn, s.spec.obs_size, s.half,
+                                                     config.LearnerConfig(), config.ResolvedThreads());
+  LoadCheckpoint(checkpoint, *learner, nullptr, task.empty() ? info.task_id : "");
+  return learner;
+}
+
+EvalResult EvaluateCheckpoint(const std::string& checkpoint, int episodes, const std::string& task,
+                              uint64_t seed, int threads) {
+  const CheckpointInfo info = ReadCheckpointInfo(checkpoint);
+  Trainer t(CheckpointConfig(checkpoint, info, task, seed, threads), stdout, info.bsn_toml);
+  t.s_->learner = LoadPolicy(checkpoint, task, seed, threads);
   return t.Evaluate(episodes, 0);
 }
 

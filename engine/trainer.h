@@ -29,6 +29,11 @@ struct EvalResult {
 inline constexpr int kExitDone = 0;       // finished, or stopped by a signal with a checkpoint
 inline constexpr int kExitDiverged = 3;   // NaN or infinity in a loss or the parameters
 
+// The policy of a checkpoint (for `bsac rollout`), on `task` (empty: the checkpoint's task),
+// its exploration noise seeded with `seed`.
+std::unique_ptr<algo::BsacLearner> LoadPolicy(const std::string& checkpoint, const std::string& task,
+                                              uint64_t seed, int threads);
+
 // `bsac eval`: loads a checkpoint and evaluates its deterministic policy on `episodes` episodes
 // of `task` (empty: the checkpoint's task).
 EvalResult EvaluateCheckpoint(const std::string& checkpoint, int episodes, const std::string& task,
@@ -37,8 +42,10 @@ EvalResult EvaluateCheckpoint(const std::string& checkpoint, int episodes, const
 class Trainer {
  public:
   // Checks the configuration, the task and the BSN against each other; throws
-  // std::invalid_argument with what to change. Creates nothing yet.
-  Trainer(RunConfig config, std::FILE* log);
+  // std::invalid_argument with what to change. Creates nothing yet. The BSN is config.bsn (a
+  // preset or a spec file), or `bsn_toml` when given: the spec a checkpoint carries, so that
+  // resuming or evaluating never depends on a spec file that may have moved or changed.
+  Trainer(RunConfig config, std::FILE* log, const std::string& bsn_toml = "");
   ~Trainer();
 
   // A new run into config.out (which must not hold a run already).
@@ -54,6 +61,8 @@ class Trainer {
 
  private:
   friend EvalResult EvaluateCheckpoint(const std::string&, int, const std::string&, uint64_t, int);
+  friend std::unique_ptr<algo::BsacLearner> LoadPolicy(const std::string&, const std::string&,
+                                                       uint64_t, int);
   std::unique_ptr<State> s_;
   int Loop();
   // Writes checkpoint (and replay dump) for the current state; `session_seconds` of this session.

@@ -35,6 +35,14 @@ TEST(BsnPresets, PaperPresetsHaveTheirDepths) {
   for (const char* name : {"humanoid-3p", "humanoid-5p"}) EXPECT_EQ(MakeBsnPreset(name, 17).num_depths(), 2);
 }
 
+TEST(BsnPresets, PaperPresetsKnowTheirActionSize) {
+  EXPECT_EQ(BsnPresetActionSize("hopper-3p"), 3);
+  EXPECT_EQ(BsnPresetActionSize("walker2d-5p"), 6);
+  EXPECT_EQ(BsnPresetActionSize("humanoid-9p"), 17);
+  EXPECT_EQ(BsnPresetActionSize("sac"), 0);
+  EXPECT_EQ(BsnPresetActionSize("nonsense"), 0);
+}
+
 TEST(BsnPresets, SacAndIndependentFitAnyTask) {
   const BsnSpec sac = MakeBsnPreset("sac", 17);
   EXPECT_EQ(sac.num_nodes(), 1);

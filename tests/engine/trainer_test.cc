@@ -133,5 +133,24 @@ TEST(BsacEval, EvaluatesACheckpointAndRejectsAnotherTask) {
   EXPECT_FALSE(r.err.empty());
 }
 
+// A run started from a spec file evaluates from its checkpoint alone: the file may be gone.
+TEST(BsacEval, UsesTheCheckpointsBsnNotTheSpecFile) {
+  const fs::path dir = FreshDir("trainer_eval_specfile");
+  const fs::path spec = fs::path(::testing::TempDir()) / "trainer_eval_spec.toml";
+  std::ofstream(spec) << "name = \"two-part\"\n[[node]]\nname = \"hip\"\nactions = [0]\n"
+                         "[[node]]\nname = \"rest\"\nactions = [1, 2]\nparents = [\"hip\"]\n";
+  RunConfig c = SmallHopper(dir);
+  c.bsn = spec.string();
+  c.steps = 800;
+  c.random_steps = 600;
+  c.eval_every = 800;
+  ASSERT_EQ(Trainer(c, stdout).Run(), kExitDone);
+  fs::remove(spec);
+  const auto r = RunProcess({BsacBinary(), "eval", (dir / "checkpoints" / "best.h5").string(),
+                             "--episodes", "2"});
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("over 2 episodes"), std::string::npos) << r.out;
+}
+
 }  // namespace
 }  // namespace bsac::engine
