@@ -1,6 +1,6 @@
 # algo: BSN specs, the DAG actor, twin critics, replay buffer and the BSAC learner.
 # Data flow: ReplayBuffer.Sample -> BsacLearner.Update (shards over a oneTBB arena:
-#            DagActor / TwinCritic forward and backward on kernels) -> Adam -> Polyak.
+#            DagActor / Critic forward and backward on kernels) -> Adam -> Polyak.
 # Depends on kernels, oneTBB (the shard arena) and toml++ (spec files, bsn_toml.cc only).
 add_library(algo STATIC
   actor.cc

@@ -52,16 +52,27 @@ std::string ToString(EntropyWeighting weighting) {
   return "?";
 }
 
+Variant ParseVariant(const std::string& name) {
+  if (name == "target-q") return Variant::kTargetQ;
+  if (name == "v-network") return Variant::kValueNetwork;
+  throw std::invalid_argument("unknown variant '" + name + "' (known: target-q, v-network)");
+}
+
+std::string ToString(Variant variant) {
+  return variant == Variant::kTargetQ ? "target-q" : "v-network";
+}
+
 struct BsacLearner::Shard {
   DagActor::Workspace actor_ws, next_ws;
-  TwinCritic::Workspace critic_ws, target_ws;
+  Critic::Workspace critic_ws, target_ws;
+  Critic::Workspace value_ws, value_target_ws;  // kValueNetwork
   std::vector<float> noise, next_noise;       // [A x b], node-segment rows
   std::vector<float> batch_action;            // [A x b], this shard's replayed actions
   std::vector<float> target;                  // y [b]
   std::vector<float> d_log_prob;              // [m x b]
-  std::vector<float> actor_grad, critic_grad;
+  std::vector<float> actor_grad, critic_grad, value_grad;
   // Partial sums of this shard (double), reduced in shard order.
-  double critic_loss = 0, actor_loss = 0, q_sum = 0;
+  double critic_loss = 0, actor_loss = 0, q_sum = 0, value_loss = 0;
   std::vector<double> log_prob_sum;           // per evaluation position
 };
 
@@ -76,19 +87,33 @@ BsacLearner::BsacLearner(BsnSpec spec, int obs_size, std::vector<float> action_s
       actor_(std::move(spec), obs_size, std::move(action_scale),
              ActorConfig{config.hidden, config.log_std}),
       critic_(obs_size, actor_.action_size(), config.hidden),
+      value_(obs_size, 0, config.hidden, 1),
       arena_(std::make_unique<Arena>(std::max(1, threads))) {
   if (config_.shard_size <= 0) throw std::invalid_argument("shard size must be positive");
   actor_.Declare(actor_params_, "actor/");
   actor_params_.Allocate();
   actor_.Bind(actor_params_, "actor/");
   actor_.Initialize(actor_params_, config_.seed);
-  for (auto* arena : {&critic_params_, &critic_target_params_}) {
-    critic_.Declare(*arena, "critic/");
-    arena->Allocate();
+  const bool v_net = config_.variant == Variant::kValueNetwork;
+  critic_.Declare(critic_params_, "critic/");
+  critic_params_.Allocate();
+  if (!v_net) {
+    critic_.Declare(critic_target_params_, "critic/");
+    critic_target_params_.Allocate();
   }
   critic_.Bind(critic_params_, "critic/");
   critic_.Initialize(critic_params_, config_.seed);
-  critic_target_params_.CopyValuesFrom(critic_params_);
+  if (!v_net) critic_target_params_.CopyValuesFrom(critic_params_);
+  if (v_net) {
+    for (auto* arena : {&value_params_, &value_target_params_}) {
+      value_.Declare(*arena, "value/");
+      arena->Allocate();
+    }
+    value_.Bind(value_params_, "value/");
+    // Streams apart from the critics' (same seed, other stream numbers through the seed).
+    value_.Initialize(value_params_, config_.seed ^ 0x56616c75654e6574ull);
+    value_target_params_.CopyValuesFrom(value_params_);
+  }
 
   const BsnSpec& s = actor_.spec();
   const int temperatures = config_.weighting == EntropyWeighting::kPerNode ? s.num_nodes() : 1;
@@ -105,6 +130,7 @@ BsacLearner::BsacLearner(BsnSpec spec, int obs_size, std::vector<float> action_s
   };
   actor_opt_ = kernels::Adam(actor_params_.size(), adam(config_.actor_lr));
   critic_opt_ = kernels::Adam(critic_params_.size(), adam(config_.critic_lr));
+  if (v_net) value_opt_ = kernels::Adam(value_params_.size(), adam(config_.critic_lr));
   alpha_opt_ = kernels::Adam(temperatures, kernels::AdamConfig{config_.alpha_lr});
 }
 
@@ -135,6 +161,10 @@ void BsacLearner::RunShards(int batch, const std::function<void(Shard&, int, int
       actor_.PrepareWorkspace(sh.next_ws, size);
       critic_.PrepareWorkspace(sh.critic_ws, size);
       critic_.PrepareWorkspace(sh.target_ws, size);
+      if (config_.variant == Variant::kValueNetwork) {
+        value_.PrepareWorkspace(sh.value_ws, size);
+        value_.PrepareWorkspace(sh.value_target_ws, size);
+      }
       sh.noise.assign(size_t(a) * size, 0.0f);
       sh.next_noise.assign(size_t(a) * size, 0.0f);
       sh.batch_action.assign(size_t(a) * size, 0.0f);
@@ -144,6 +174,7 @@ void BsacLearner::RunShards(int batch, const std::function<void(Shard&, int, int
     if (sh.actor_grad.size() != size_t(actor_params_.size())) {
       sh.actor_grad.assign(actor_params_.size(), 0.0f);
       sh.critic_grad.assign(critic_params_.size(), 0.0f);
+      sh.value_grad.assign(value_params_.size(), 0.0f);
     }
   }
   arena_->arena.execute([&] {
@@ -170,16 +201,17 @@ void BsacLearner::ReduceGrads(kernels::ParamArena& arena, std::vector<float> Sha
   }
 }
 
-UpdateStats BsacLearner::Update(const ReplayBatch& batch, uint64_t update_index,
-                                const UpdateNoise* noise) {
+void BsacLearner::UpdateCriticTargetQ(const ReplayBatch& batch, uint64_t update_index,
+                                      const UpdateNoise* noise, const std::vector<float>& c,
+                                      UpdateStats& stats) {
   const int bsz = batch.batch, a = actor_.action_size(), m = actor_.spec().num_nodes();
   const int o = actor_.obs_size();
   const int shards = (bsz + config_.shard_size - 1) / config_.shard_size;
   const float gamma = static_cast<float>(config_.gamma), inv_b = 1.0f / bsz;
-  const std::vector<float> c = EntropyWeights();
+  const float scale = static_cast<float>(config_.reward_scale);
   const uint64_t seed = config_.seed;
 
-  // Critic: soft Bellman targets from the target critics and fresh next actions.
+  // Soft Bellman targets from the target critics and fresh next actions.
   RunShards(bsz, [&](Shard& sh, int begin, int size) {
     const float* obs = batch.obs.data() + int64_t{begin} * o;
     const float* next_obs = batch.next_obs.data() + int64_t{begin} * o;
@@ -195,26 +227,10 @@ UpdateStats BsacLearner::Update(const ReplayBatch& batch, uint64_t update_index,
       float soft_v = std::min(sh.target_ws.q[b], sh.target_ws.q[size + b]);
       for (int k = 0; k < m; ++k) soft_v -= c[k] * sh.next_ws.node_log_prob[k * size + b];
       const int g = begin + b;
-      sh.target[b] = batch.reward[g] + gamma * (1.0f - batch.terminated[g]) * soft_v;
+      sh.target[b] = scale * batch.reward[g] + gamma * (1.0f - batch.terminated[g]) * soft_v;
     }
-    // The batch's actions, this shard's columns of the feature-major [A x B].
-    CopyColumns(sh.batch_action.data(), batch.action.data(), a, bsz, begin, size);
-    critic_.Forward(critic_params_.data(), obs, sh.batch_action.data(), sh.critic_ws);
-    sh.critic_loss = 0;
-    sh.q_sum = 0;
-    for (int g = 0; g < 2; ++g) {
-      for (int b = 0; b < size; ++b) {
-        const float diff = sh.critic_ws.q[g * size + b] - sh.target[b];
-        sh.critic_loss += double{diff} * diff;
-        sh.critic_ws.dq[g * size + b] = 2.0f * diff * inv_b;
-      }
-    }
-    for (int b = 0; b < size; ++b) sh.q_sum += sh.critic_ws.q[b];
-    std::fill(sh.critic_grad.begin(), sh.critic_grad.end(), 0.0f);
-    critic_.Backward(critic_params_.data(), sh.critic_grad.data(), obs, sh.batch_action.data(),
-                     false, sh.critic_ws);
+    CriticLossAndBackward(sh, batch, obs, begin, size, inv_b);
   });
-  UpdateStats stats;
   for (int i = 0; i < shards; ++i) {
     stats.critic_loss += shards_[i]->critic_loss;
     stats.mean_q += shards_[i]->q_sum;
@@ -223,6 +239,100 @@ UpdateStats BsacLearner::Update(const ReplayBatch& batch, uint64_t update_index,
   stats.mean_q /= bsz;
   ReduceGrads(critic_params_, &Shard::critic_grad, shards);
   critic_opt_.Step(critic_params_.data(), critic_params_.grad());
+}
+
+void BsacLearner::UpdateCriticValueNetwork(const ReplayBatch& batch, uint64_t update_index,
+                                           const UpdateNoise* noise, const std::vector<float>& c,
+                                           UpdateStats& stats) {
+  const int bsz = batch.batch, a = actor_.action_size(), m = actor_.spec().num_nodes();
+  const int o = actor_.obs_size();
+  const int shards = (bsz + config_.shard_size - 1) / config_.shard_size;
+  const float gamma = static_cast<float>(config_.gamma), inv_b = 1.0f / bsz;
+  const float scale = static_cast<float>(config_.reward_scale);
+  const uint64_t seed = config_.seed;
+
+  RunShards(bsz, [&](Shard& sh, int begin, int size) {
+    const float* obs = batch.obs.data() + int64_t{begin} * o;
+    const float* next_obs = batch.next_obs.data() + int64_t{begin} * o;
+    // Value: V(s) towards min_i Q_i(s, a) - sum_n c_n log pi_n, a ~ pi(s), critics before
+    // their step (no gradient into the actor or the critics).
+    if (noise != nullptr) {
+      CopyColumns(sh.next_noise.data(), noise->next_action, a, bsz, begin, size);
+    } else {
+      FillNoise(sh.next_noise.data(), a, begin, size, seed, update_index, kNextAction);
+    }
+    actor_.Forward(actor_params_.data(), obs, sh.next_noise.data(), sh.next_ws);
+    critic_.Forward(critic_params_.data(), obs, sh.next_ws.action.data(), sh.target_ws);
+    value_.Forward(value_params_.data(), obs, nullptr, sh.value_ws);
+    sh.value_loss = 0;
+    for (int b = 0; b < size; ++b) {
+      float soft_v = std::min(sh.target_ws.q[b], sh.target_ws.q[size + b]);
+      for (int k = 0; k < m; ++k) soft_v -= c[k] * sh.next_ws.node_log_prob[k * size + b];
+      const float diff = sh.value_ws.q[b] - soft_v;
+      sh.value_loss += double{diff} * diff;
+      sh.value_ws.dq[b] = 2.0f * diff * inv_b;
+    }
+    std::fill(sh.value_grad.begin(), sh.value_grad.end(), 0.0f);
+    value_.Backward(value_params_.data(), sh.value_grad.data(), obs, nullptr, false, sh.value_ws);
+    // Critic: y = k r + gamma (1 - terminated) V'(s').
+    value_.Forward(value_target_params_.data(), next_obs, nullptr, sh.value_target_ws);
+    for (int b = 0; b < size; ++b) {
+      const int g = begin + b;
+      sh.target[b] = scale * batch.reward[g] +
+                     gamma * (1.0f - batch.terminated[g]) * sh.value_target_ws.q[b];
+    }
+    CriticLossAndBackward(sh, batch, obs, begin, size, inv_b);
+  });
+  for (int i = 0; i < shards; ++i) {
+    stats.critic_loss += shards_[i]->critic_loss;
+    stats.mean_q += shards_[i]->q_sum;
+    stats.value_loss += shards_[i]->value_loss;
+  }
+  stats.critic_loss /= bsz;
+  stats.mean_q /= bsz;
+  stats.value_loss /= bsz;
+  ReduceGrads(critic_params_, &Shard::critic_grad, shards);
+  critic_opt_.Step(critic_params_.data(), critic_params_.grad());
+  ReduceGrads(value_params_, &Shard::value_grad, shards);
+  value_opt_.Step(value_params_.data(), value_params_.grad());
+}
+
+void BsacLearner::CriticLossAndBackward(Shard& sh, const ReplayBatch& batch, const float* obs,
+                                        int begin, int size, float inv_b) {
+  const int a = actor_.action_size(), bsz = batch.batch;
+  // The batch's actions, this shard's columns of the feature-major [A x B].
+  CopyColumns(sh.batch_action.data(), batch.action.data(), a, bsz, begin, size);
+  critic_.Forward(critic_params_.data(), obs, sh.batch_action.data(), sh.critic_ws);
+  sh.critic_loss = 0;
+  sh.q_sum = 0;
+  for (int g = 0; g < 2; ++g) {
+    for (int b = 0; b < size; ++b) {
+      const float diff = sh.critic_ws.q[g * size + b] - sh.target[b];
+      sh.critic_loss += double{diff} * diff;
+      sh.critic_ws.dq[g * size + b] = 2.0f * diff * inv_b;
+    }
+  }
+  for (int b = 0; b < size; ++b) sh.q_sum += sh.critic_ws.q[b];
+  std::fill(sh.critic_grad.begin(), sh.critic_grad.end(), 0.0f);
+  critic_.Backward(critic_params_.data(), sh.critic_grad.data(), obs, sh.batch_action.data(),
+                   false, sh.critic_ws);
+}
+
+UpdateStats BsacLearner::Update(const ReplayBatch& batch, uint64_t update_index,
+                                const UpdateNoise* noise) {
+  const int bsz = batch.batch, a = actor_.action_size(), m = actor_.spec().num_nodes();
+  const int o = actor_.obs_size();
+  const int shards = (bsz + config_.shard_size - 1) / config_.shard_size;
+  const float inv_b = 1.0f / bsz;
+  const std::vector<float> c = EntropyWeights();
+  const uint64_t seed = config_.seed;
+
+  UpdateStats stats;
+  if (config_.variant == Variant::kValueNetwork) {
+    UpdateCriticValueNetwork(batch, update_index, noise, c, stats);
+  } else {
+    UpdateCriticTargetQ(batch, update_index, noise, c, stats);
+  }
 
   // Actor: reparameterised actions through the updated critics.
   RunShards(bsz, [&](Shard& sh, int begin, int size) {
@@ -282,8 +392,13 @@ UpdateStats BsacLearner::Update(const ReplayBatch& batch, uint64_t update_index,
     alpha_opt_.Step(log_alpha_.data(), grad.data());
   }
 
-  kernels::PolyakUpdate(critic_target_params_.data(), critic_params_.data(),
-                        critic_params_.size(), static_cast<float>(config_.tau));
+  if (config_.variant == Variant::kValueNetwork) {
+    kernels::PolyakUpdate(value_target_params_.data(), value_params_.data(), value_params_.size(),
+                          static_cast<float>(config_.tau));
+  } else {
+    kernels::PolyakUpdate(critic_target_params_.data(), critic_params_.data(),
+                          critic_params_.size(), static_cast<float>(config_.tau));
+  }
   ++updates_;
 
   for (float la : log_alpha_) stats.alpha.push_back(std::exp(double{la}));
@@ -310,7 +425,13 @@ double BsacLearner::UpdateFlopsPerSample() const {
   // Critic pass: target actor fwd + target critic fwd + critic fwd + bwd (2x fwd);
   // actor pass: actor fwd + critic fwd + critic input bwd (~1x fwd) + actor bwd (2x fwd).
   const double af = actor_.ForwardFlopsPerSample(), cf = critic_.ForwardFlopsPerSample();
-  return (af + cf + cf + 2 * cf) + (af + cf + cf + 2 * af);
+  const double actor_pass = af + cf + cf + 2 * af;
+  if (config_.variant == Variant::kValueNetwork) {
+    // Value target (actor + critic fwd), V fwd + bwd, V' fwd, critic fwd + bwd.
+    const double vf = value_.ForwardFlopsPerSample();
+    return (af + cf + 3 * vf + vf + 3 * cf) + actor_pass;
+  }
+  return (af + cf + cf + 2 * cf) + actor_pass;
 }
 
 }  // namespace bsac::algo

@@ -2,13 +2,20 @@
 //
 // One update, on a minibatch split into fixed shards (results do not depend on the thread
 // count; shard gradients are summed in shard order):
-//   critic: y = r + gamma (1 - terminated) (min_i Q'_i(s', a') - sum_n c_n log pi_n(a'_n | s', pa)),
-//           a' ~ pi(s');   L_Q = mean (Q1(s, a) - y)^2 + mean (Q2(s, a) - y)^2
+//   critic: y = k r + gamma (1 - terminated) (min_i Q'_i(s', a') - sum_n c_n log pi_n(a'_n | s', pa)),
+//           a' ~ pi(s');   L_Q = mean (Q1(s, a) - y)^2 + mean (Q2(s, a) - y)^2   (k: reward scale)
 //   actor:  L_pi = mean (sum_n c_n log pi_n(a_n | s, pa) - min_i Q_i(s, a)),  a ~ pi(s) (reparam.)
 //   temperature: L_alpha = -mean log(alpha) (log pi + target entropy)   (per node with per-node)
 //   targets: Q' <- (1 - tau) Q' + tau Q
 // Entropy weights c_n: kMean (the paper): alpha / m for every node; kSum: alpha; kPerNode: alpha_n,
 // each tuned to its own target entropy -|A_n|. With kMean and kSum alpha is tuned to -|A|.
+//
+// Variant kValueNetwork (the paper's Eqs. 6-8, SAC v1 as in the reference repository): a state
+// value V(s) with a target V'(s) replaces the target critics:
+//   value:  L_V = mean (V(s) - (min_i Q_i(s, a) - sum_n c_n log pi_n(a_n | s, pa)))^2, a ~ pi(s)
+//   critic: y = k r + gamma (1 - terminated) V'(s')   (k: reward scale, 2 by default there)
+//   actor as above, through the critics after their step; V' <- (1 - tau) V' + tau V.
+// The value and critic losses both use the networks before this update's steps.
 #pragma once
 
 #include <cstdint>
@@ -29,6 +36,10 @@ enum class EntropyWeighting { kMean, kSum, kPerNode };
 EntropyWeighting ParseEntropyWeighting(const std::string& name);  // "mean", "sum", "per-node"
 std::string ToString(EntropyWeighting weighting);
 
+enum class Variant { kTargetQ, kValueNetwork };
+Variant ParseVariant(const std::string& name);  // "target-q", "v-network"
+std::string ToString(Variant variant);
+
 struct BsacConfig {
   int hidden = 256;
   double gamma = 0.99;
@@ -38,6 +49,8 @@ struct BsacConfig {
   double alpha_lr = 3e-4;
   double max_grad_norm = 0.0;      // 0: no clipping
   EntropyWeighting weighting = EntropyWeighting::kMean;
+  Variant variant = Variant::kTargetQ;
+  double reward_scale = 1.0;       // rewards are multiplied by this in the critic target
   bool auto_alpha = true;
   double initial_alpha = 1.0;
   int shard_size = 128;            // samples per shard; fixed, whatever the thread count
@@ -49,13 +62,16 @@ struct UpdateStats {
   double critic_loss = 0;          // L_Q
   double actor_loss = 0;           // L_pi
   double alpha_loss = 0;
+  double value_loss = 0;           // L_V (kValueNetwork only)
   double mean_q = 0;               // mean of Q1(s, a) over the batch
   std::vector<double> alpha;       // one, or one per node (kPerNode)
   std::vector<double> entropy;     // per node, -mean log pi_n, in node order of the spec
 };
 
 // Noise of one update given from outside (tests against other implementations): [A x B] each,
-// rows in the actor's node-segment layout. By default the learner draws its own.
+// rows in the actor's node-segment layout. By default the learner draws its own. next_action
+// draws a' ~ pi(s') for the critic target; with kValueNetwork it draws a ~ pi(s) for the value
+// target instead.
 struct UpdateNoise {
   const float* next_action = nullptr;
   const float* policy_action = nullptr;
@@ -82,7 +98,11 @@ class BsacLearner {
   // The networks' parameters and their optimiser state, for checkpoints and tests.
   kernels::ParamArena& actor_params() { return actor_params_; }
   kernels::ParamArena& critic_params() { return critic_params_; }
-  kernels::ParamArena& critic_target_params() { return critic_target_params_; }
+  kernels::ParamArena& critic_target_params() { return critic_target_params_; }  // empty with V
+  // kValueNetwork only (empty arenas otherwise).
+  kernels::ParamArena& value_params() { return value_params_; }
+  kernels::ParamArena& value_target_params() { return value_target_params_; }
+  kernels::Adam& value_optimizer() { return value_opt_; }
   std::vector<float>& log_alpha() { return log_alpha_; }
   kernels::Adam& actor_optimizer() { return actor_opt_; }
   kernels::Adam& critic_optimizer() { return critic_opt_; }
@@ -98,14 +118,26 @@ class BsacLearner {
   struct Shard;
   void RunShards(int batch, const std::function<void(Shard&, int begin, int size)>& fn);
   void ReduceGrads(kernels::ParamArena& arena, std::vector<float> Shard::*grads, int shards);
+  // The critic step (and with kValueNetwork the value step); fills the critic part of stats.
+  void UpdateCriticTargetQ(const ReplayBatch& batch, uint64_t update_index,
+                           const UpdateNoise* noise, const std::vector<float>& c,
+                           UpdateStats& stats);
+  void UpdateCriticValueNetwork(const ReplayBatch& batch, uint64_t update_index,
+                                const UpdateNoise* noise, const std::vector<float>& c,
+                                UpdateStats& stats);
+  // L_Q against the shard's targets sh.target; critic gradients into sh.critic_grad.
+  void CriticLossAndBackward(Shard& sh, const ReplayBatch& batch, const float* obs, int begin,
+                             int size, float inv_b);
 
   BsacConfig config_;
   DagActor actor_;
-  TwinCritic critic_;
+  Critic critic_;
+  Critic value_;                   // kValueNetwork: V(s), one head, no action input
   kernels::ParamArena actor_params_, critic_params_, critic_target_params_;
+  kernels::ParamArena value_params_, value_target_params_;
   std::vector<float> log_alpha_;
   std::vector<float> target_entropy_;
-  kernels::Adam actor_opt_, critic_opt_, alpha_opt_;
+  kernels::Adam actor_opt_, critic_opt_, alpha_opt_, value_opt_;
   int64_t updates_ = 0;
   std::vector<std::unique_ptr<Shard>> shards_;
   struct Arena;

@@ -19,7 +19,7 @@ using bsac::testing::RandomFloats;
 // One whole update against PyTorch (tests/reference/bsac_update.py, float64).
 
 struct ReferenceCase {
-  std::string preset, weighting;
+  std::string preset, weighting, variant;
   int obs_size = 0, action_size = 0, hidden = 0, batch = 0;
   std::map<std::string, std::vector<double>> tensors;
 };
@@ -29,8 +29,8 @@ std::vector<ReferenceCase> ReadReference(const std::string& path) {
   if (!in) throw std::runtime_error("cannot read " + path);
   std::string header;
   std::getline(in, header);
-  if (header.find("format: bsac-update-reference v1") == std::string::npos) {
-    throw std::runtime_error(path + ": not a bsac-update-reference v1 file");
+  if (header.find("format: bsac-update-reference v2") == std::string::npos) {
+    throw std::runtime_error(path + ": not a bsac-update-reference v2 file");
   }
   std::vector<ReferenceCase> cases;
   std::string word;
@@ -40,7 +40,7 @@ std::vector<ReferenceCase> ReadReference(const std::string& path) {
     } else if (word == "case") {
       cases.emplace_back();
       auto& c = cases.back();
-      in >> c.preset >> c.weighting >> c.obs_size >> c.action_size >> c.hidden >> c.batch;
+      in >> c.preset >> c.weighting >> c.variant >> c.obs_size >> c.action_size >> c.hidden >> c.batch;
     } else if (word == "tensor") {
       std::string name;
       size_t n;
@@ -73,7 +73,7 @@ TEST_P(TorchReference, OneUpdateMatchesPyTorch) {
   const auto cases = ReadReference(std::string(BSAC_SOURCE_DIR) + "/tests/algo/bsac_update_reference.txt");
   ASSERT_LT(GetParam(), static_cast<int>(cases.size()));
   const ReferenceCase& rc = cases[GetParam()];
-  SCOPED_TRACE(rc.preset + " / " + rc.weighting);
+  SCOPED_TRACE(rc.preset + " / " + rc.weighting + " / " + rc.variant);
   auto t = [&](const std::string& name) -> const std::vector<double>& {
     const auto it = rc.tensors.find(name);
     if (it == rc.tensors.end()) throw std::runtime_error("reference lacks " + name);
@@ -87,6 +87,13 @@ TEST_P(TorchReference, OneUpdateMatchesPyTorch) {
   config.alpha_lr = 1e-2;
   config.initial_alpha = 0.5;
   config.weighting = ParseEntropyWeighting(rc.weighting);
+  config.variant = ParseVariant(rc.variant);
+  const bool v_net = config.variant == Variant::kValueNetwork;
+  if (v_net) {  // the paper's fixed temperature 1 and reward scale 2
+    config.auto_alpha = false;
+    config.initial_alpha = 1.0;
+    config.reward_scale = 2.0;
+  }
   config.shard_size = 4;  // two shards, so that the reduction is part of the test
   BsacLearner learner(MakeBsnPreset(rc.preset, rc.action_size), rc.obs_size,
                       std::vector<float>(rc.action_size, 1.0f), config, 2);
@@ -99,7 +106,14 @@ TEST_P(TorchReference, OneUpdateMatchesPyTorch) {
   };
   load(learner.actor_params(), "init/");
   load(learner.critic_params(), "init/");
-  learner.critic_target_params().CopyValuesFrom(learner.critic_params());
+  if (v_net) {
+    load(learner.value_params(), "init/");
+    learner.value_target_params().CopyValuesFrom(learner.value_params());
+    EXPECT_EQ(learner.critic_target_params().size(), 0);  // no target critics in this variant
+  } else {
+    EXPECT_EQ(learner.value_params().size(), 0);
+    learner.critic_target_params().CopyValuesFrom(learner.critic_params());
+  }
   const auto& log_alpha = t("init/log_alpha");
   for (size_t k = 0; k < log_alpha.size(); ++k) learner.log_alpha()[k] = static_cast<float>(log_alpha[k]);
 
@@ -133,14 +147,17 @@ TEST_P(TorchReference, OneUpdateMatchesPyTorch) {
   EXPECT_NEAR(stats.critic_loss, t("loss/critic")[0], 1e-5 * std::abs(t("loss/critic")[0]));
   EXPECT_NEAR(stats.actor_loss, t("loss/actor")[0], 1e-5 * std::abs(t("loss/actor")[0]) + 1e-6);
   EXPECT_NEAR(stats.alpha_loss, t("loss/alpha")[0], 1e-5 * std::abs(t("loss/alpha")[0]));
-  for (auto* arena : {&learner.critic_params(), &learner.actor_params()}) {
+  if (v_net) {
+    EXPECT_NEAR(stats.value_loss, t("loss/value")[0], 1e-5 * std::abs(t("loss/value")[0]));
+  }
+  for (auto* arena : {&learner.critic_params(), &learner.actor_params(), &learner.value_params()}) {
     for (int i = 0; i < static_cast<int>(arena->views().size()); ++i) {
       const std::string& name = arena->views()[i].name;
       EXPECT_LE(WorstRelative(arena->Grad(i), t("grad/" + name)), 1.0) << "gradient of " << name;
       EXPECT_LE(WorstRelative(arena->Param(i), t("final/" + name)), 1.0) << "updated " << name;
     }
   }
-  auto& target = learner.critic_target_params();
+  auto& target = v_net ? learner.value_target_params() : learner.critic_target_params();
   for (int i = 0; i < static_cast<int>(target.views().size()); ++i) {
     EXPECT_LE(WorstRelative(target.Param(i), t("final_target/" + target.views()[i].name)), 1.0)
         << "target " << target.views()[i].name;
@@ -148,16 +165,19 @@ TEST_P(TorchReference, OneUpdateMatchesPyTorch) {
   EXPECT_LE(WorstRelative(learner.log_alpha().data(), t("final/log_alpha")), 1.0);
 }
 
-INSTANTIATE_TEST_SUITE_P(Cases, TorchReference, ::testing::Values(0, 1, 2, 3));
+INSTANTIATE_TEST_SUITE_P(Cases, TorchReference, ::testing::Values(0, 1, 2, 3, 4, 5));
 
 // ---------------------------------------------------------------------------------------------
 // Determinism.
 
 // Runs `updates` updates on a fixed random replay and returns all parameters, bytes included.
 std::vector<float> Train(const std::string& preset, int action_size, int threads, int updates,
-                         uint64_t seed) {
+                         uint64_t seed, Variant variant = Variant::kTargetQ,
+                         double reward_scale = 1.0, double reward_factor = 1.0) {
   const int obs_size = 9;
   BsacConfig config;
+  config.variant = variant;
+  config.reward_scale = reward_scale;
   config.hidden = 16;
   config.shard_size = 32;
   config.seed = seed;
@@ -168,7 +188,7 @@ std::vector<float> Train(const std::string& preset, int action_size, int threads
   for (int i = 0; i < 512; ++i) {
     const auto obs = RandomFloats(obs_size, 100 + i), next = RandomFloats(obs_size, 5000 + i),
                act = RandomFloats(action_size, 9000 + i);
-    const double reward = std::sin(i * 0.1);
+    const double reward = reward_factor * std::sin(i * 0.1);
     const uint8_t term = i % 50 == 49, trunc = 0;
     replay.Add(obs.data(), act.data(), &reward, &term, &trunc, next.data());
   }
@@ -181,6 +201,9 @@ std::vector<float> Train(const std::string& preset, int action_size, int threads
   all.insert(all.end(), learner.critic_params().data(), learner.critic_params().data() + learner.critic_params().size());
   all.insert(all.end(), learner.critic_target_params().data(),
              learner.critic_target_params().data() + learner.critic_target_params().size());
+  for (auto* arena : {&learner.value_params(), &learner.value_target_params()}) {
+    all.insert(all.end(), arena->data(), arena->data() + arena->size());
+  }
   all.insert(all.end(), learner.log_alpha().begin(), learner.log_alpha().end());
   return all;
 }
@@ -202,6 +225,35 @@ TEST(BsacDeterminism, OneAndTwoThreadsAreBitIdentical) {
   const auto one = Train("humanoid-9p", 17, 1, 300, 5);
   const auto two = Train("humanoid-9p", 17, 2, 300, 5);
   EXPECT_TRUE(BitEqual(one, two));
+}
+
+TEST(BsacDeterminism, ValueNetworkVariantOneAndTwoThreadsAreBitIdentical) {
+  const auto one = Train("walker2d-5p", 6, 1, 300, 5, Variant::kValueNetwork, 2.0);
+  const auto two = Train("walker2d-5p", 6, 2, 300, 5, Variant::kValueNetwork, 2.0);
+  EXPECT_TRUE(BitEqual(one, two));
+  EXPECT_FALSE(BitEqual(one, Train("walker2d-5p", 6, 1, 300, 5)));  // another algorithm
+}
+
+// Reward scale k on rewards r trains exactly as scale 1 on rewards k r (k a power of two, so
+// that k r is exact in float), and not as scale 1 on r.
+TEST(BsacLearner, RewardScaleMultipliesTheRewards) {
+  for (Variant v : {Variant::kTargetQ, Variant::kValueNetwork}) {
+    SCOPED_TRACE(ToString(v));
+    const auto scaled = Train("hopper-3p", 3, 1, 40, 7, v, 2.0, 1.0);
+    EXPECT_TRUE(BitEqual(scaled, Train("hopper-3p", 3, 1, 40, 7, v, 1.0, 2.0)));
+    EXPECT_FALSE(BitEqual(scaled, Train("hopper-3p", 3, 1, 40, 7, v, 1.0, 1.0)));
+  }
+}
+
+TEST(BsacLearner, VariantNames) {
+  EXPECT_EQ(ParseVariant("v-network"), Variant::kValueNetwork);
+  EXPECT_EQ(ToString(ParseVariant("target-q")), "target-q");
+  try {
+    ParseVariant("v1");
+    FAIL() << "an unknown variant was accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("known: target-q, v-network"), std::string::npos);
+  }
 }
 
 TEST(BsacLearner, PerNodeTemperaturesMoveIndependently) {

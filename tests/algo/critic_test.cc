@@ -17,7 +17,7 @@ using bsac::testing::ReferenceCritic;
 constexpr int kObs = 6, kAct = 3, kHidden = 16, kBatch = 4;
 
 struct Fixture {
-  TwinCritic critic{kObs, kAct, kHidden};
+  Critic critic{kObs, kAct, kHidden};
   kernels::ParamArena arena;
   std::vector<float> obs = RandomFloats(kBatch * kObs, 1, -2, 2);
   std::vector<float> action = RandomFloats(kAct * kBatch, 2);  // [A x B]
@@ -35,9 +35,9 @@ struct Fixture {
   }
 };
 
-TEST(TwinCritic, ForwardMatchesPerSampleReference) {
+TEST(Critic, ForwardMatchesPerSampleReference) {
   Fixture f;
-  TwinCritic::Workspace ws;
+  Critic::Workspace ws;
   f.critic.PrepareWorkspace(ws, kBatch);
   f.critic.Forward(f.arena.data(), f.obs.data(), f.action.data(), ws);
   const DoubleParams p(f.arena);
@@ -51,10 +51,10 @@ TEST(TwinCritic, ForwardMatchesPerSampleReference) {
 }
 
 // The critic loss sum_i mean (Q_i - y)^2: gradients of every parameter and of the action input.
-TEST(TwinCritic, BackwardMatchesFiniteDifferences) {
+TEST(Critic, BackwardMatchesFiniteDifferences) {
   Fixture f;
   const auto y = RandomFloats(kBatch, 4);
-  TwinCritic::Workspace ws;
+  Critic::Workspace ws;
   f.critic.PrepareWorkspace(ws, kBatch);
   f.critic.Forward(f.arena.data(), f.obs.data(), f.action.data(), ws);
   for (int g = 0; g < 2; ++g) {

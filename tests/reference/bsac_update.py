@@ -2,8 +2,8 @@
 """One BSAC update in PyTorch (float64), recorded as test data for tests/algo/bsac_test.cc.
 
 For fixed tiny networks, a fixed minibatch and fixed noise it computes the critic, actor and
-temperature losses, all gradients, and the parameters after the update, exactly as
-algo/bsac.h describes the update. Tensors are written under the C++ parameter names.
+temperature losses (and the value loss of the paper's V-network variant), all gradients, and the
+parameters after the update, exactly as algo/bsac.h describes the update. Tensors are written under the C++ parameter names.
 Needs Debian's python3-torch; run from the project root:
     /usr/bin/python3 tests/reference/bsac_update.py > tests/algo/bsac_update_reference.txt
 """
@@ -15,6 +15,8 @@ import torch.nn.functional as F
 torch.set_default_dtype(torch.float64)
 H, B = 16, 8
 GAMMA, TAU, LR, ALPHA_LR, ALPHA0 = 0.99, 0.05, 1e-3, 1e-2, 0.5
+# The V-network cases: the paper's fixed temperature 1 and reward scale 2.
+V_ALPHA, V_REWARD_SCALE = 1.0, 2.0
 
 PRESETS = {
     "hopper-3p": (11, 3, [("hip", [0], []), ("knee", [1], ["hip"]), ("ankle", [2], ["knee"])]),
@@ -127,23 +129,49 @@ class Critic:
         }
 
 
+class Value:
+    def __init__(self, gen, obs_size):
+        self.layers = [linear(gen, obs_size, H), linear(gen, H, H), linear(gen, H, 1)]
+
+    def params(self):
+        return [t for l in self.layers for t in l]
+
+    def __call__(self, obs):
+        (w0, b0), (w1, b1), (w2, b2) = self.layers
+        h = F.relu(F.relu(obs @ w0.T + b0) @ w1.T + b1)
+        return (h @ w2.T + b2).squeeze(1)
+
+    def named(self, grad=False):
+        def g(t):
+            return t.grad if grad else t
+        (w0, b0), (w1, b1), (w2, b2) = self.layers
+        return {"value/layer0/state_weight": g(w0), "value/layer0/bias": g(b0),
+                "value/layer1/weight": g(w1), "value/layer1/bias": g(b1),
+                "value/out/weight": g(w2), "value/out/bias": g(b2)}
+
+
 def write(name, t):
     values = t.detach().reshape(-1).tolist()
     print(f"tensor {name} {len(values)}")
     print(" ".join(f"{v:.10g}" for v in values))
 
 
-def case(preset, weighting, seed):
+def case(preset, weighting, seed, variant="target-q"):
+    v_net = variant == "v-network"
     obs_size, action_size, nodes = PRESETS[preset]
     gen = torch.Generator().manual_seed(seed)
     actor, critic = Actor(gen, obs_size, nodes), Critic(gen, obs_size, action_size)
     target = Critic(gen, obs_size, action_size)
     for t, s in zip(target.params(), critic.params()):
         t.data.copy_(s.data)
+    if v_net:
+        value, value_target = Value(gen, obs_size), Value(gen, obs_size)
+        for t, s in zip(value_target.params(), value.params()):
+            t.data.copy_(s.data)
     order = actor.nodes
     m = len(order)
     n_alpha = m if weighting == "per-node" else 1
-    log_alpha = torch.full((n_alpha,), math.log(ALPHA0), requires_grad=True)
+    log_alpha = torch.full((n_alpha,), math.log(V_ALPHA if v_net else ALPHA0), requires_grad=True)
     obs = torch.randn(B, obs_size, generator=gen)
     next_obs = torch.randn(B, obs_size, generator=gen)
     action = torch.rand(B, action_size, generator=gen) * 1.8 - 0.9
@@ -152,11 +180,14 @@ def case(preset, weighting, seed):
     next_noise = torch.randn(B, action_size, generator=gen)
     policy_noise = torch.randn(B, action_size, generator=gen)
 
-    print(f"case {preset} {weighting} {obs_size} {action_size} {H} {B}")
+    print(f"case {preset} {weighting} {variant} {obs_size} {action_size} {H} {B}")
     for k, v in actor.named().items():
         write("init/" + k, v)
     for k, v in critic.named().items():
         write("init/" + k, v)
+    if v_net:
+        for k, v in value.named().items():
+            write("init/" + k, v)
     write("init/log_alpha", log_alpha)
     for k, v in [("obs", obs), ("next_obs", next_obs), ("action", action), ("reward", reward),
                  ("terminated", terminated), ("next_noise", next_noise), ("policy_noise", policy_noise)]:
@@ -168,11 +199,27 @@ def case(preset, weighting, seed):
     actor_opt = torch.optim.Adam(actor.params(), lr=LR)
     alpha_opt = torch.optim.Adam([log_alpha], lr=ALPHA_LR)
 
-    with torch.no_grad():
-        a2, logp2 = actor(next_obs, next_noise)
-        qt = torch.min(*target(next_obs, a2))
-        soft_v = qt - sum(c[k] * logp2[order[k][0]] for k in range(m))
-        y = reward + GAMMA * (1 - terminated) * soft_v
+    if v_net:
+        # Value towards min Q(s, a) - sum c log pi, a ~ pi(s) drawn with the "next" noise; the
+        # critic target from V'(s'); both from the networks before their steps.
+        value_opt = torch.optim.Adam(value.params(), lr=LR)
+        with torch.no_grad():
+            av, logpv = actor(obs, next_noise)
+            v_target = torch.min(*critic(obs, av)) - sum(c[k] * logpv[order[k][0]] for k in range(m))
+            y = V_REWARD_SCALE * reward + GAMMA * (1 - terminated) * value_target(next_obs)
+        value_loss = F.mse_loss(value(obs), v_target)
+        value_opt.zero_grad()
+        value_loss.backward()
+        write("loss/value", value_loss)
+        for k, v in value.named(grad=True).items():
+            write("grad/" + k, v)
+        value_opt.step()
+    else:
+        with torch.no_grad():
+            a2, logp2 = actor(next_obs, next_noise)
+            qt = torch.min(*target(next_obs, a2))
+            soft_v = qt - sum(c[k] * logp2[order[k][0]] for k in range(m))
+            y = reward + GAMMA * (1 - terminated) * soft_v
     q1, q2 = critic(obs, action)
     critic_loss = F.mse_loss(q1, y) + F.mse_loss(q2, y)
     critic_opt.zero_grad()
@@ -204,34 +251,47 @@ def case(preset, weighting, seed):
     actor_opt.step()
 
     logp_d = {k: v.detach() for k, v in logp.items()}
-    if weighting == "per-node":
+    if v_net:
+        alpha_loss = torch.zeros(())  # the temperature is fixed
+    elif weighting == "per-node":
         targets = [-len(order[k][1]) for k in range(m)]
         alpha_loss = sum(-(log_alpha[k] * (logp_d[order[k][0]] + targets[k])).mean() for k in range(m))
     else:
         joint = sum(logp_d.values())
         alpha_loss = -(log_alpha[0] * (joint + -action_size)).mean()
-    alpha_opt.zero_grad()
-    alpha_loss.backward()
+    if not v_net:
+        alpha_opt.zero_grad()
+        alpha_loss.backward()
+        alpha_opt.step()
     write("loss/alpha", alpha_loss)
-    alpha_opt.step()
 
     with torch.no_grad():
-        for t, s in zip(target.params(), critic.params()):
+        pairs = zip(value_target.params(), value.params()) if v_net else zip(target.params(), critic.params())
+        for t, s in pairs:
             t.mul_(1 - TAU).add_(TAU * s)
     for k, v in actor.named().items():
         write("final/" + k, v)
     for k, v in critic.named().items():
         write("final/" + k, v)
-    for k, v in target.named().items():
-        write("final_target/" + k.replace("critic/", "critic/"), v)
+    if v_net:
+        for k, v in value.named().items():
+            write("final/" + k, v)
+        for k, v in value_target.named().items():
+            write("final_target/" + k, v)
+    else:
+        for k, v in target.named().items():
+            write("final_target/" + k, v)
     write("final/log_alpha", log_alpha)
     print("end")
 
 
-print(f"# format: bsac-update-reference v1; generated by tests/reference/bsac_update.py with "
+print(f"# format: bsac-update-reference v2; generated by tests/reference/bsac_update.py with "
       f"torch {torch.__version__} in float64")
-print(f"# hidden {H}, batch {B}, gamma {GAMMA}, tau {TAU}, lr {LR}, alpha_lr {ALPHA_LR}, alpha0 {ALPHA0}")
+print(f"# hidden {H}, batch {B}, gamma {GAMMA}, tau {TAU}, lr {LR}, alpha_lr {ALPHA_LR}, alpha0 {ALPHA0}; "
+      f"v-network cases: fixed alpha {V_ALPHA}, reward scale {V_REWARD_SCALE}")
 case("hopper-3p", "mean", 1)
 case("walker2d-5p", "mean", 2)
 case("walker2d-5p", "per-node", 3)
 case("hopper-3p", "sum", 4)
+case("hopper-3p", "mean", 5, "v-network")
+case("walker2d-5p", "mean", 6, "v-network")
