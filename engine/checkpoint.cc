@@ -84,32 +84,33 @@ NetworkMap ActorMap(const algo::DagActor& actor, const kernels::ParamArena& aren
 }
 
 // Twin critic: q<g>/layer0/weight [H, O + A] from the fused state and action weights' rows
-// [g*H, (g+1)*H); biases are slices of the fused ones.
-NetworkMap CriticMap(const kernels::ParamArena& arena, int obs_size, int action_size,
-                     int hidden) {
+// [g*H, (g+1)*H); biases are slices of the fused ones. The state value (one head, no action):
+// layer0/weight [H, O] and the rest directly under the group.
+NetworkMap CriticMap(const kernels::ParamArena& arena, const std::string& prefix, int obs_size,
+                     int action_size, int hidden, int heads) {
   NetworkMap map;
   map.arena_size = arena.size();
   for (const auto& v : arena.views()) map.covered += v.size;
   const int h = hidden, o = obs_size, a = action_size;
-  const int64_t ws = Offset(arena, "critic/layer0/state_weight");
-  const int64_t wa = Offset(arena, "critic/layer0/action_weight");
-  const int64_t b0 = Offset(arena, "critic/layer0/bias");
-  const int64_t b1 = Offset(arena, "critic/layer1/bias");
-  const int64_t bo = Offset(arena, "critic/out/bias");
-  for (int g = 0; g < 2; ++g) {
-    const std::string q = g == 0 ? "q1" : "q2";
-    Tensor w0{q + "/layer0/weight", {h, o + a}, {}};
+  const int64_t ws = Offset(arena, prefix + "layer0/state_weight");
+  const int64_t wa = a > 0 ? Offset(arena, prefix + "layer0/action_weight") : 0;
+  const int64_t b0 = Offset(arena, prefix + "layer0/bias");
+  const int64_t b1 = Offset(arena, prefix + "layer1/bias");
+  const int64_t bo = Offset(arena, prefix + "out/bias");
+  for (int g = 0; g < heads; ++g) {
+    const std::string q = heads == 1 ? "" : (g == 0 ? "q1/" : "q2/");
+    Tensor w0{q + "layer0/weight", {h, o + a}, {}};
     for (int r = 0; r < h; ++r) {
       const int64_t row = int64_t{g} * h + r;
       w0.pieces.push_back({ws + row * o, int64_t{r} * (o + a), o});
-      w0.pieces.push_back({wa + row * a, int64_t{r} * (o + a) + o, a});
+      if (a > 0) w0.pieces.push_back({wa + row * a, int64_t{r} * (o + a) + o, a});
     }
     map.Add(std::move(w0));
-    map.Add(Tensor{q + "/layer0/bias", {h}, {{b0 + int64_t{g} * h, 0, h}}});
-    map.Add(Direct(arena, "critic/" + q + "/layer1/weight", q + "/layer1/weight"));
-    map.Add(Tensor{q + "/layer1/bias", {h}, {{b1 + int64_t{g} * h, 0, h}}});
-    map.Add(Direct(arena, "critic/" + q + "/out/weight", q + "/out/weight"));
-    map.Add(Tensor{q + "/out/bias", {1}, {{bo + g, 0, 1}}});
+    map.Add(Tensor{q + "layer0/bias", {h}, {{b0 + int64_t{g} * h, 0, h}}});
+    map.Add(Direct(arena, prefix + q + "layer1/weight", q + "layer1/weight"));
+    map.Add(Tensor{q + "layer1/bias", {h}, {{b1 + int64_t{g} * h, 0, h}}});
+    map.Add(Direct(arena, prefix + q + "out/weight", q + "out/weight"));
+    map.Add(Tensor{q + "out/bias", {1}, {{bo + g, 0, 1}}});
   }
   return map;
 }
@@ -194,6 +195,14 @@ void DescribeActor(H5File& f, const algo::DagActor& actor) {
   }
 }
 
+void DescribeValue(H5File& f, const std::string& group, int obs_size) {
+  f.SetString(group, "network", "state value: v = out(relu(layer1(relu(layer0(obs)))))");
+  f.SetString(group + "/layer0", "activation", "relu");
+  f.SetStrings(group + "/layer0", "inputs", {Range("obs", 0, obs_size)});
+  f.SetString(group + "/layer1", "activation", "relu");
+  f.SetString(group + "/out", "activation", "none");
+}
+
 void DescribeCritic(H5File& f, const std::string& group, int obs_size, int action_size) {
   f.SetString(group, "network", "twin Q: q = out(relu(layer1(relu(layer0(concat(obs, action))))))"
                                 ", action in tanh space [-1, 1]");
@@ -223,24 +232,24 @@ std::vector<std::string> Texts(const CheckpointInfo& info) {
 }
 
 // Every dataset a checkpoint of this learner holds, with its shape.
+// value: the V-network variant's map, null for target-q (which has critic_target instead).
 std::map<std::string, Shape> ExpectedDatasets(const NetworkMap& actor, const NetworkMap& critic,
-                                              int temperatures, int action_size,
-                                              int64_t state_bytes) {
+                                              const NetworkMap* value, int temperatures,
+                                              int action_size, int64_t state_bytes) {
   std::map<std::string, Shape> out;
-  for (const auto& t : actor.tensors) {
-    out["actor/" + t.path] = t.shape;
-    out["optimizer/actor/m/" + t.path] = t.shape;
-    out["optimizer/actor/v/" + t.path] = t.shape;
-  }
-  for (const auto& t : critic.tensors) {
-    out["critic/" + t.path] = t.shape;
-    out["critic_target/" + t.path] = t.shape;
-    out["optimizer/critic/m/" + t.path] = t.shape;
-    out["optimizer/critic/v/" + t.path] = t.shape;
-  }
-  for (const char* net : {"actor", "critic", "alpha"}) {
-    out[std::string("optimizer/") + net + "/step"] = Shape{};
-  }
+  const auto network = [&](const NetworkMap& map, const std::string& name, const char* target) {
+    for (const auto& t : map.tensors) {
+      out[name + "/" + t.path] = t.shape;
+      if (target != nullptr) out[std::string(target) + "/" + t.path] = t.shape;
+      out["optimizer/" + name + "/m/" + t.path] = t.shape;
+      out["optimizer/" + name + "/v/" + t.path] = t.shape;
+    }
+    out["optimizer/" + name + "/step"] = Shape{};
+  };
+  network(actor, "actor", nullptr);
+  network(critic, "critic", value == nullptr ? "critic_target" : nullptr);
+  if (value != nullptr) network(*value, "value", "value_target");
+  out["optimizer/alpha/step"] = Shape{};
   out["optimizer/alpha/m"] = Shape{temperatures};
   out["optimizer/alpha/v"] = Shape{temperatures};
   out["temperature/log_alpha"] = Shape{temperatures};
@@ -326,9 +335,14 @@ void SaveCheckpoint(const std::string& path, algo::BsacLearner& learner,
                                 std::to_string(a) + " actions");
   }
   const NetworkMap actor_map = ActorMap(actor, learner.actor_params());
-  const NetworkMap critic_map = CriticMap(learner.critic_params(), o, a, actor.hidden());
+  const NetworkMap critic_map =
+      CriticMap(learner.critic_params(), "critic/", o, a, actor.hidden(), 2);
+  const bool v_net = learner.config().variant == algo::Variant::kValueNetwork;
+  const NetworkMap value_map =
+      v_net ? CriticMap(learner.value_params(), "value/", o, 0, actor.hidden(), 1) : NetworkMap{};
   CheckCoverage(actor_map, "actor");
   CheckCoverage(critic_map, "critic");
+  if (v_net) CheckCoverage(value_map, "value");
 
   io::AtomicWrite(path, [&](H5File& f) {
     f.SetString("/", "format", kCheckpointFormat);
@@ -371,9 +385,17 @@ void SaveCheckpoint(const std::string& path, algo::BsacLearner& learner,
     WriteNetwork(f, "actor", actor_map, learner.actor_params().data());
     DescribeActor(f, actor);
     WriteNetwork(f, "critic", critic_map, learner.critic_params().data());
-    WriteNetwork(f, "critic_target", critic_map, learner.critic_target_params().data());
     DescribeCritic(f, "critic", o, a);
-    DescribeCritic(f, "critic_target", o, a);
+    f.SetString("critic", "variant", algo::ToString(learner.config().variant));
+    if (v_net) {
+      WriteNetwork(f, "value", value_map, learner.value_params().data());
+      WriteNetwork(f, "value_target", value_map, learner.value_target_params().data());
+      DescribeValue(f, "value", o);
+      DescribeValue(f, "value_target", o);
+    } else {
+      WriteNetwork(f, "critic_target", critic_map, learner.critic_target_params().data());
+      DescribeCritic(f, "critic_target", o, a);
+    }
 
     const auto optimizer = [&](const std::string& net, const NetworkMap& map,
                                kernels::Adam& adam) {
@@ -383,6 +405,7 @@ void SaveCheckpoint(const std::string& path, algo::BsacLearner& learner,
     };
     optimizer("actor", actor_map, learner.actor_optimizer());
     optimizer("critic", critic_map, learner.critic_optimizer());
+    if (v_net) optimizer("value", value_map, learner.value_optimizer());
     kernels::Adam& alpha = learner.alpha_optimizer();
     const int64_t t = static_cast<int64_t>(learner.log_alpha().size());
     f.Write("optimizer/alpha/m", alpha.first_moment(), {t});
@@ -423,10 +446,24 @@ void LoadCheckpoint(const std::string& path, algo::BsacLearner& learner, Checkpo
                              info.bsn_toml);
   }
 
+  // Files without the attribute predate the V-network variant: target-q.
+  const std::string variant =
+      f.HasAttribute("critic", "variant") ? f.GetString("critic", "variant") : "target-q";
+  const std::string want = algo::ToString(learner.config().variant);
+  if (variant != want) {
+    throw std::runtime_error(path + " holds a '" + variant + "' learner (/critic@variant); this "
+                             "run is configured for '" + want + "' (set variant = \"" + variant +
+                             "\" to load it)");
+  }
+  const bool v_net = learner.config().variant == algo::Variant::kValueNetwork;
   const NetworkMap actor_map = ActorMap(actor, learner.actor_params());
-  const NetworkMap critic_map = CriticMap(learner.critic_params(), o, a, actor.hidden());
+  const NetworkMap critic_map =
+      CriticMap(learner.critic_params(), "critic/", o, a, actor.hidden(), 2);
+  const NetworkMap value_map =
+      v_net ? CriticMap(learner.value_params(), "value/", o, 0, actor.hidden(), 1) : NetworkMap{};
   const int temperatures = static_cast<int>(learner.log_alpha().size());
-  const auto expected = ExpectedDatasets(actor_map, critic_map, temperatures, a,
+  const auto expected = ExpectedDatasets(actor_map, critic_map, v_net ? &value_map : nullptr,
+                                         temperatures, a,
                                          static_cast<int64_t>(info.trainer_state.size()));
   const std::vector<std::string> present = f.ListDatasets();
   const std::set<std::string> present_set(present.begin(), present.end());
@@ -460,7 +497,17 @@ void LoadCheckpoint(const std::string& path, algo::BsacLearner& learner, Checkpo
   std::vector<float> critic_m(critic_p.size(), 0.0f), critic_v(critic_p.size(), 0.0f);
   ReadNetwork(f, "actor", actor_map, actor_p.data());
   ReadNetwork(f, "critic", critic_map, critic_p.data());
-  ReadNetwork(f, "critic_target", critic_map, target_p.data());
+  std::vector<float> value_p(learner.value_params().size(), 0.0f);
+  std::vector<float> value_target_p(value_p.size(), 0.0f);
+  std::vector<float> value_m(value_p.size(), 0.0f), value_v(value_p.size(), 0.0f);
+  if (v_net) {
+    ReadNetwork(f, "value", value_map, value_p.data());
+    ReadNetwork(f, "value_target", value_map, value_target_p.data());
+    ReadNetwork(f, "optimizer/value/m", value_map, value_m.data());
+    ReadNetwork(f, "optimizer/value/v", value_map, value_v.data());
+  } else {
+    ReadNetwork(f, "critic_target", critic_map, target_p.data());
+  }
   ReadNetwork(f, "optimizer/actor/m", actor_map, actor_m.data());
   ReadNetwork(f, "optimizer/actor/v", actor_map, actor_v.data());
   ReadNetwork(f, "optimizer/critic/m", critic_map, critic_m.data());
@@ -471,12 +518,12 @@ void LoadCheckpoint(const std::string& path, algo::BsacLearner& learner, Checkpo
     return s;
   };
   const int64_t actor_step = step("actor"), critic_step = step("critic"),
-                alpha_step = step("alpha");
+                alpha_step = step("alpha"), value_step = v_net ? step("value") : 0;
   const std::vector<float> alpha_m = f.Read<float>("optimizer/alpha/m", {temperatures});
   const std::vector<float> alpha_v = f.Read<float>("optimizer/alpha/v", {temperatures});
   const std::vector<float> log_alpha = f.Read<float>("temperature/log_alpha", {temperatures});
   for (const std::vector<float>* v : std::initializer_list<const std::vector<float>*>{
-           &actor_v, &critic_v, &alpha_v}) {
+           &actor_v, &critic_v, &alpha_v, &value_v}) {
     for (float x : *v) {
       if (!(x >= 0.0f)) {
         throw std::runtime_error(path + ": an Adam second moment is negative or NaN (damaged?)");
@@ -497,6 +544,13 @@ void LoadCheckpoint(const std::string& path, algo::BsacLearner& learner, Checkpo
   learner.alpha_optimizer().first_moment() = alpha_m;
   learner.alpha_optimizer().second_moment() = alpha_v;
   learner.alpha_optimizer().set_step_count(alpha_step);
+  if (v_net) {
+    std::copy(value_p.begin(), value_p.end(), learner.value_params().data());
+    std::copy(value_target_p.begin(), value_target_p.end(), learner.value_target_params().data());
+    learner.value_optimizer().first_moment() = std::move(value_m);
+    learner.value_optimizer().second_moment() = std::move(value_v);
+    learner.value_optimizer().set_step_count(value_step);
+  }
   learner.log_alpha() = log_alpha;
   learner.set_updates(info.updates);
   if (info_out != nullptr) *info_out = std::move(info);

@@ -75,6 +75,9 @@ struct TrainFlags {
     Add(app, "--alpha-lr", &RunConfig::alpha_lr, "temperature learning rate");
     Add(app, "--entropy-weighting", &RunConfig::entropy_weighting,
         "mean (the paper: alpha/m per node), sum, or per-node temperatures");
+    Add(app, "--variant", &RunConfig::variant,
+        "target-q (SAC v2, default) or v-network (the paper's: V net, reward scale 2, fixed alpha)");
+    Add(app, "--reward-scale", &RunConfig::reward_scale, "rewards are multiplied by this in the critic target");
     Add(app, "--auto-alpha", &RunConfig::auto_alpha, "tune the temperature");
     Add(app, "--alpha", &RunConfig::initial_alpha, "initial (or fixed) temperature");
     Add(app, "--max-grad-norm", &RunConfig::max_grad_norm, "gradient-norm clipping, 0: off");
@@ -89,11 +92,17 @@ struct TrainFlags {
   }
 
   RunConfig Resolve() const {
-    RunConfig c;
-    if (!config_file.empty()) ApplyToml(ReadText(config_file), config_file, c);
-    for (const auto& [opt, apply] : given) {
-      if (opt->count() > 0) apply(c);
-    }
+    const auto apply = [&](RunConfig& c) {
+      if (!config_file.empty()) ApplyToml(ReadText(config_file), config_file, c);
+      for (const auto& [opt, set] : given) {
+        if (opt->count() > 0) set(c);
+      }
+    };
+    // Twice: the variant (from the file or a flag) chooses the defaults under the settings.
+    RunConfig first;
+    apply(first);
+    RunConfig c = DefaultsFor(first.variant);
+    apply(c);
     if (quiet) c.verbosity = 0;
     if (verbose) c.verbosity = 2;
     return c;

@@ -31,6 +31,8 @@ void ForEachField(RunConfig& c, Fn&& fn) {
   fn("critic_lr", c.critic_lr);
   fn("alpha_lr", c.alpha_lr);
   fn("entropy_weighting", c.entropy_weighting);
+  fn("variant", c.variant);
+  fn("reward_scale", c.reward_scale);
   fn("auto_alpha", c.auto_alpha);
   fn("initial_alpha", c.initial_alpha);
   fn("max_grad_norm", c.max_grad_norm);
@@ -69,7 +71,9 @@ void RunConfig::Validate() const {
   Require(keep_checkpoints >= 1, "keep_checkpoints must be at least 1");
   Require(log_every_seconds > 0, "log_every_seconds must be positive");
   Require(!out.empty(), "out (the run folder) must be given");
+  Require(reward_scale > 0, "reward_scale must be positive");
   algo::ParseEntropyWeighting(entropy_weighting);  // throws for an unknown name
+  algo::ParseVariant(variant);
 }
 
 algo::BsacConfig RunConfig::LearnerConfig() const {
@@ -82,10 +86,22 @@ algo::BsacConfig RunConfig::LearnerConfig() const {
   c.alpha_lr = alpha_lr;
   c.max_grad_norm = max_grad_norm;
   c.weighting = algo::ParseEntropyWeighting(entropy_weighting);
+  c.variant = algo::ParseVariant(variant);
+  c.reward_scale = reward_scale;
   c.auto_alpha = auto_alpha;
   c.initial_alpha = initial_alpha;
   c.shard_size = shard_size;
   c.seed = seed;
+  return c;
+}
+
+RunConfig DefaultsFor(const std::string& variant) {
+  RunConfig c;
+  c.variant = variant;
+  if (variant == "v-network") {
+    c.reward_scale = 2.0;
+    c.auto_alpha = false;
+  }
   return c;
 }
 

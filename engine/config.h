@@ -34,6 +34,11 @@ struct RunConfig {
   double critic_lr = 3e-4;
   double alpha_lr = 3e-4;
   std::string entropy_weighting = "mean";  // mean (the paper), sum, per-node
+  // target-q (SAC v2: twin target critics) or v-network (the paper's Eqs. 6-8: a state value and
+  // its target). v-network changes the defaults of reward_scale to 2 and auto_alpha to false
+  // (the reference repository's); values given in the file or as flags still win.
+  std::string variant = "target-q";
+  double reward_scale = 1.0;
   bool auto_alpha = true;
   double initial_alpha = 1.0;
   double max_grad_norm = 0.0;
@@ -52,6 +57,9 @@ struct RunConfig {
   algo::BsacConfig LearnerConfig() const;
   int ResolvedThreads() const;
 };
+
+// The defaults of a variant: RunConfig{} with variant's changes (see `variant`).
+RunConfig DefaultsFor(const std::string& variant);
 
 // Reads `text` (TOML) over `config`: keys as the field names above; unknown keys are errors
 // that list the known ones. `source` names the file in messages.

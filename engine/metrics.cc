@@ -15,14 +15,18 @@ constexpr const char* kFixedHeader =
 }
 
 MetricsFile::MetricsFile(const std::string& path, const std::vector<std::string>& node_names,
-                         int temperatures)
-    : path_(path), nodes_(static_cast<int>(node_names.size())), temperatures_(temperatures) {
+                         int temperatures, bool with_value_loss)
+    : path_(path),
+      nodes_(static_cast<int>(node_names.size())),
+      temperatures_(temperatures),
+      with_value_loss_(with_value_loss) {
   struct stat st {};
   const bool fresh = stat(path.c_str(), &st) != 0 || st.st_size == 0;
   file_ = std::fopen(path.c_str(), "a");
   if (file_ == nullptr) throw std::runtime_error("cannot write metrics file " + path);
   if (fresh) {
     std::string header = kFixedHeader;
+    if (with_value_loss) header += ",value_loss";
     if (temperatures == 1) {
       header += ",alpha";
     } else {
@@ -44,6 +48,7 @@ void MetricsFile::Write(const MetricsRow& r) {
                                  r.kind, r.step, r.wall_seconds, r.episode, r.value, r.length,
                                  r.eval_std, r.eval_min, r.eval_max, r.critic_loss, r.actor_loss,
                                  r.alpha_loss, r.mean_q);
+  if (with_value_loss_) line += fmt::format(",{:.6g}", r.value_loss);
   for (int i = 0; i < temperatures_; ++i) {
     line += fmt::format(",{:.6g}", i < static_cast<int>(r.alpha.size()) ? r.alpha[i] : 0.0);
   }

@@ -166,7 +166,9 @@ static void OpenOutputs(Trainer::State& s) {
   std::vector<std::string> names;
   for (const auto& n : s.bsn.nodes()) names.push_back(n.name);
   const int temperatures = s.learner->log_alpha().size();
-  s.metrics = std::make_unique<MetricsFile>((s.dir() / "metrics.csv").string(), names, temperatures);
+  const bool v_net = s.learner->config().variant == algo::Variant::kValueNetwork;
+  s.metrics = std::make_unique<MetricsFile>((s.dir() / "metrics.csv").string(), names,
+                                            temperatures, v_net);
 }
 
 int Trainer::Run() {
@@ -224,6 +226,7 @@ int Trainer::Loop() {
     row.critic_loss = s.last_stats.critic_loss;
     row.actor_loss = s.last_stats.actor_loss;
     row.alpha_loss = s.last_stats.alpha_loss;
+    row.value_loss = s.last_stats.value_loss;
     row.mean_q = s.last_stats.mean_q;
     row.alpha = s.last_stats.alpha;
     row.entropy = s.last_stats.entropy;
@@ -263,16 +266,19 @@ int Trainer::Loop() {
         s.replay->Sample(c.batch, c.seed, static_cast<uint64_t>(s.updates), s.batch);
         s.last_stats = s.learner->Update(s.batch, static_cast<uint64_t>(s.updates));
         ++s.updates;
-        if (!std::isfinite(s.last_stats.critic_loss) || !std::isfinite(s.last_stats.actor_loss)) {
-          const char* which = !std::isfinite(s.last_stats.critic_loss) ? "critic" : "actor";
+        const algo::UpdateStats& st = s.last_stats;
+        if (!std::isfinite(st.critic_loss) || !std::isfinite(st.actor_loss) ||
+            !std::isfinite(st.value_loss)) {
+          const bool critic = !std::isfinite(st.critic_loss), value = !std::isfinite(st.value_loss);
+          const char* which = critic ? "critic" : value ? "value" : "actor";
           s.progress->Finish();
           s.progress->Message(fmt::format(
               "bsac: training diverged at step {} (update {}): the {} loss is {}. Stopped without "
               "writing a checkpoint; the last good one is {}. Try a smaller learning rate "
               "(--{}-lr) or gradient clipping (--max-grad-norm).",
               s.step, s.updates, which,
-              !std::isfinite(s.last_stats.critic_loss) ? s.last_stats.critic_loss : s.last_stats.actor_loss,
-              LatestCheckpointName(s.dir()), which), 0);
+              critic ? st.critic_loss : value ? st.value_loss : st.actor_loss,
+              LatestCheckpointName(s.dir()), value ? "critic" : which), 0);
           return kExitDiverged;
         }
       }
@@ -303,12 +309,14 @@ int Trainer::Loop() {
     const bool last = s.step >= c.steps;
     if (s.step / c.eval_every > s.evals || last) {
       if (s.step / c.eval_every > s.evals) s.evals = s.step / c.eval_every;
-      if (!AllFinite(s.learner->actor_params()) || !AllFinite(s.learner->critic_params())) {
+      const bool actor_ok = AllFinite(s.learner->actor_params());
+      const bool critic_ok = AllFinite(s.learner->critic_params());
+      if (!actor_ok || !critic_ok || !AllFinite(s.learner->value_params())) {
         s.progress->Finish();
         s.progress->Message(fmt::format(
             "bsac: training diverged at step {}: the {} parameters hold NaN or infinity. Stopped "
             "without writing a checkpoint; the last good one is {}.",
-            s.step, AllFinite(s.learner->actor_params()) ? "critic" : "actor",
+            s.step, !actor_ok ? "actor" : !critic_ok ? "critic" : "value",
             LatestCheckpointName(s.dir())), 0);
         return kExitDiverged;
       }
@@ -447,6 +455,7 @@ void Trainer::Checkpoint(double session_seconds) {
   b.PutVector(s.obs);
   b.Put(static_cast<int32_t>(c.envs));
   for (int e = 0; e < c.envs; ++e) b.PutString(s.pool->env(e).Snapshot());
+  b.Put(s.last_stats.value_loss);  // last: states written before the V variant end above
 
   CheckpointInfo info;
   info.task_id = c.env;
@@ -507,6 +516,7 @@ int Trainer::Resume(const std::string& run_dir, std::FILE* log, int threads_over
   s.obs = obs;
   s.pool->Reset();
   for (int e = 0; e < config.envs; ++e) s.pool->env(e).Restore(r.GetString());
+  if (!r.done()) s.last_stats.value_loss = r.Get<double>();
   if (!r.done()) throw std::runtime_error(*latest + ": trailing bytes in the trainer state");
 
   const fs::path dump = dir / "checkpoints" / "replay.h5";

@@ -42,8 +42,10 @@ std::vector<float> Scale() { return {1.0f, 0.5f, 2.0f}; }
 // A learner with random weights and real optimiser state (a few updates on random data).
 std::unique_ptr<BsacLearner> MakeLearner(uint64_t seed, algo::BsnSpec spec = Spec3(),
                                          algo::EntropyWeighting w = algo::EntropyWeighting::kMean,
-                                         int updates = 2) {
+                                         int updates = 2,
+                                         algo::Variant variant = algo::Variant::kTargetQ) {
   algo::BsacConfig config;
+  config.variant = variant;
   config.hidden = kHidden;
   config.seed = seed;
   config.weighting = w;
@@ -92,8 +94,11 @@ void ExpectSameState(BsacLearner& a, BsacLearner& b) {
   EXPECT_TRUE(SameArena(a.actor_params(), b.actor_params()));
   EXPECT_TRUE(SameArena(a.critic_params(), b.critic_params()));
   EXPECT_TRUE(SameArena(a.critic_target_params(), b.critic_target_params()));
+  EXPECT_TRUE(SameArena(a.value_params(), b.value_params()));
+  EXPECT_TRUE(SameArena(a.value_target_params(), b.value_target_params()));
   for (auto [x, y] : {std::pair{&a.actor_optimizer(), &b.actor_optimizer()},
                       std::pair{&a.critic_optimizer(), &b.critic_optimizer()},
+                      std::pair{&a.value_optimizer(), &b.value_optimizer()},
                       std::pair{&a.alpha_optimizer(), &b.alpha_optimizer()}}) {
     EXPECT_EQ(x->first_moment(), y->first_moment());
     EXPECT_EQ(x->second_moment(), y->second_moment());
@@ -177,6 +182,42 @@ TEST_F(CheckpointTest, RoundTripRestoresEveryTensorAndAttribute) {
     EXPECT_EQ(s1.actor_loss, s2.actor_loss);
     ExpectSameState(*saved, *loaded);
   }
+}
+
+// The V-network variant: value and value_target instead of critic_target, restored exactly;
+// a file of one variant is refused by a learner of the other, naming both.
+TEST_F(CheckpointTest, ValueNetworkVariantRoundTripsAndIsNotMixedUp) {
+  const auto v = algo::Variant::kValueNetwork;
+  auto saved = MakeLearner(5, Spec3(), algo::EntropyWeighting::kMean, 3, v);
+  ASSERT_GT(saved->value_optimizer().step_count(), 0);
+  SaveCheckpoint(Path("v.h5"), *saved, MakeInfo());
+  auto loaded = MakeLearner(6, Spec3(), algo::EntropyWeighting::kMean, 1, v);
+  ASSERT_FALSE(SameArena(saved->value_params(), loaded->value_params()));
+  LoadCheckpoint(Path("v.h5"), *loaded, nullptr);
+  ExpectSameState(*saved, *loaded);
+
+  io::H5File f = io::H5File::Open(Path("v.h5"));
+  EXPECT_EQ(f.GetString("critic", "variant"), "v-network");
+  const auto w0 = f.Read<float>("value/layer0/weight", {kHidden, kObs});  // [H, O], no actions
+  EXPECT_EQ(w0[1], saved->value_params().Param(0)[1]);
+  const auto names = f.ListDatasets();
+  EXPECT_EQ(std::count_if(names.begin(), names.end(),
+                          [](const std::string& n) { return n.rfind("critic_target/", 0) == 0; }),
+            0);
+
+  auto target_q = MakeLearner(7);
+  const auto before = std::vector<float>(target_q->actor_params().data(),
+                                         target_q->actor_params().data() + target_q->actor_params().size());
+  try {
+    LoadCheckpoint(Path("v.h5"), *target_q, nullptr);
+    FAIL() << "a v-network checkpoint loaded into a target-q learner";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("'v-network'"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("'target-q'"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(0, std::memcmp(before.data(), target_q->actor_params().data(), before.size() * 4));
+  SaveCheckpoint(Path("q.h5"), *target_q, MakeInfo());
+  EXPECT_THROW(LoadCheckpoint(Path("q.h5"), *loaded, nullptr), std::runtime_error);
 }
 
 TEST_F(CheckpointTest, WriteLoadWriteGivesTheSameContents) {

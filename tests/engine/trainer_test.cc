@@ -2,9 +2,12 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 
+#include "engine/config.h"
 #include "engine/metrics.h"
 #include "tests/support/process.h"
 
@@ -77,6 +80,50 @@ TEST(Trainer, SameSeedSameMetrics) {
   EXPECT_EQ(run("trainer_seed_a"), run("trainer_seed_b"));
 }
 
+// --variant v-network sets the paper's defaults (reward scale 2, fixed temperature) under the
+// settings given; the run writes value_loss and continues from its checkpoint.
+TEST(BsacTrain, ValueNetworkVariantRunsWithThePapersDefaults) {
+  const fs::path dir = FreshDir("trainer_vnet");
+  const std::vector<std::string> common = {"--env", "Hopper-v2", "--bsn", "hopper-3p", "--hidden", "32",
+                                           "--batch", "64", "--random-steps", "300", "--eval-every", "400",
+                                           "--eval-episodes", "1", "--threads", "1", "-q"};
+  std::vector<std::string> argv = {BsacBinary(), "train", "--out", dir.string(), "--steps", "800",
+                                   "--variant", "v-network"};
+  argv.insert(argv.end(), common.begin(), common.end());
+  const auto r = RunProcess(argv);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  RunConfig c;
+  std::ifstream in(dir / "config.toml");
+  ApplyToml(std::string(std::istreambuf_iterator<char>(in), {}), "config.toml", c);
+  EXPECT_EQ(c.variant, "v-network");
+  EXPECT_EQ(c.reward_scale, 2.0);
+  EXPECT_FALSE(c.auto_alpha);
+  std::ifstream metrics(dir / "metrics.csv");
+  std::string header, row, last;
+  std::getline(metrics, header);
+  EXPECT_NE(header.find(",mean_q,value_loss,"), std::string::npos) << header;
+  while (std::getline(metrics, row)) last = row;
+  EXPECT_EQ(std::count(last.begin(), last.end(), ','), std::count(header.begin(), header.end(), ','));
+  // An explicit setting wins over the variant's default, from a flag or from a file.
+  const fs::path dir2 = FreshDir("trainer_vnet_flags");
+  fs::create_directories(dir2.parent_path());
+  const fs::path file = fs::path(::testing::TempDir()) / "vnet.toml";
+  std::ofstream(file) << "variant = \"v-network\"\nauto_alpha = true\n";
+  argv = {BsacBinary(), "train", "--out", dir2.string(), "--steps", "10", "--config", file.string(),
+          "--reward-scale", "5"};
+  argv.insert(argv.end(), common.begin(), common.end());
+  ASSERT_EQ(RunProcess(argv).exit_code, 0);
+  RunConfig c2;
+  std::ifstream in2(dir2 / "config.toml");
+  ApplyToml(std::string(std::istreambuf_iterator<char>(in2), {}), "config.toml", c2);
+  EXPECT_EQ(c2.reward_scale, 5.0);
+  EXPECT_TRUE(c2.auto_alpha);
+  // And evaluates from its checkpoint (the learner is rebuilt from the file's configuration).
+  const auto eval = RunProcess({BsacBinary(), "eval", (dir / "checkpoints" / "best.h5").string(),
+                                "--episodes", "1"});
+  EXPECT_EQ(eval.exit_code, 0) << eval.err;
+}
+
 TEST(BsacTrain, BadInputFailsCleanlyAndWritesNothing) {
   const fs::path dir = FreshDir("trainer_bad");
   struct Case {
@@ -90,6 +137,8 @@ TEST(BsacTrain, BadInputFailsCleanlyAndWritesNothing) {
       {{"--hidden", "100"}, "multiple of 16"},
       {{"--steps", "ten"}, "steps"},
       {{"--entropy-weighting", "median"}, "median"},
+      {{"--variant", "v2"}, "known: target-q, v-network"},
+      {{"--reward-scale", "0"}, "reward_scale"},
   };
   for (const auto& c : cases) {
     std::vector<std::string> argv = {BsacBinary(), "train", "--out", dir.string()};
