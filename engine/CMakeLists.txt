@@ -1,10 +1,12 @@
 # engine: run configuration, the trainer loop and the `bsac` program. Depends on every room.
 # Data flow: bsac (cli.cc) -> RunConfig (config.cc: defaults < TOML < flags) -> Trainer
 #            (trainer.cc: Pool -> ReplayBuffer -> BsacLearner, Evaluate) -> metrics.csv,
-#            learning_curve.png (plot.cc, gnuplot), checkpoints.
+#            learning_curve.png (plot.cc, gnuplot), checkpoints; `bsac bench` (bench.cc) runs
+#            the measurement cores of bench/probes and the trainer.
 configure_file(version.h.in ${CMAKE_CURRENT_BINARY_DIR}/include/engine/version.h @ONLY)
 
 add_library(engine STATIC
+  bench.cc
   checkpoint.cc
   cli.cc
   config.cc
@@ -18,7 +20,8 @@ add_library(engine STATIC
 target_include_directories(engine PUBLIC ${PROJECT_SOURCE_DIR}
                                   PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/include)
 target_link_libraries(engine PUBLIC vecenv algo io kernels
-                             PRIVATE CLI11::CLI11 fmt::fmt tomlplusplus::tomlplusplus)
+                             PRIVATE bench_probes CLI11::CLI11 fmt::fmt tomlplusplus::tomlplusplus
+                                     nlohmann_json::nlohmann_json)
 bsac_target_options(engine)
 
 add_executable(bsac main.cc)

@@ -11,6 +11,7 @@
 #include <stdexcept>
 
 #include "algo/bsn.h"
+#include "engine/bench.h"
 #include "engine/config.h"
 #include "engine/plot.h"
 #include "engine/rollout.h"
@@ -180,6 +181,21 @@ int RunCli(int argc, const char* const* argv, const vecenv::MujocoVersion& mujoc
 
   CLI::App* envs = app.add_subcommand("envs", "List the tasks with their sizes");
 
+  CLI::App* bench = app.add_subcommand(
+      "bench", "Throughput of this machine: pool vs raw MuJoCo, updates/s and GFLOP/s against the "
+               "FMA peak, actor latency, end-to-end training rate");
+  BenchOptions bench_options;
+  bench->add_flag("--quick", bench_options.quick, "Hopper rows only, shorter measurements (~30 s)");
+  bench->add_option("--seconds", bench_options.seconds, "seconds per measured row (default 1, quick 0.25)")
+      ->check(CLI::PositiveNumber);
+  bench->add_option("--threads", bench_options.threads, "threads of the multi-threaded rows (0: all cores)")
+      ->check(CLI::NonNegativeNumber);
+  bench->add_option("--e2e-steps", bench_options.e2e_steps,
+                    "learning steps of the end-to-end row (default 3000, quick 400)")
+      ->check(CLI::NonNegativeNumber);
+  bench->add_option("--json", bench_options.json, "JSON file of the figures")->capture_default_str();
+  bench->add_option("--csv", bench_options.csv, "CSV file of the figures")->capture_default_str();
+
   CLI::App* bsn = app.add_subcommand("bsn", "BSN specifications");
   bsn->require_subcommand(1);
   CLI::App* bsn_show = bsn->add_subcommand("show", "Print a spec as text or Graphviz dot");
@@ -215,6 +231,7 @@ int RunCli(int argc, const char* const* argv, const vecenv::MujocoVersion& mujoc
       return 0;
     }
     if (*envs) return ListEnvs(out);
+    if (*bench) return RunBench(bench_options, out, err);
     if (*eval) {
       const EvalResult r = EvaluateCheckpoint(eval_checkpoint, eval_episodes, eval_env, eval_seed, eval_threads);
       out << fmt::format("return {:.2f} +- {:.2f} (min {:.2f}, max {:.2f}) over {} episodes, mean length {:.1f}\n",

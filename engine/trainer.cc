@@ -75,6 +75,7 @@ struct Trainer::State {
   int64_t updates = 0;       // gradient updates done
   int64_t evals = 0;         // evaluations done
   double wall_offset = 0;    // seconds spent in earlier sessions of this run
+  Trainer::Throughput throughput;  // this session's learning phase
   double last_train_return = NAN, last_eval_return = NAN, best_eval = -INFINITY;
   algo::UpdateStats last_stats;
 
@@ -109,6 +110,8 @@ Trainer::Trainer(RunConfig config, std::FILE* log, const std::string& bsn_toml)
 }
 
 Trainer::~Trainer() = default;
+
+const Trainer::Throughput& Trainer::throughput() const { return s_->throughput; }
 
 const RunConfig& Trainer::config() const { return s_->config; }
 
@@ -240,6 +243,9 @@ int Trainer::Loop() {
   };
 
   while (s.step < c.steps) {
+    const bool learning = s.step >= learning_starts;
+    const double iteration_start = learning ? Now() : 0.0;
+    const int64_t updates_before = s.updates;
     // Act.
     if (s.step < c.random_steps) {
       kernels::FillUniform(s.action.data(), int64_t{e_count} * a, -1.0f, 1.0f, c.seed,
@@ -282,6 +288,12 @@ int Trainer::Loop() {
           return kExitDiverged;
         }
       }
+    }
+
+    if (learning) {
+      s.throughput.seconds += Now() - iteration_start;
+      s.throughput.env_steps += e_count;
+      s.throughput.updates += s.updates - updates_before;
     }
 
     // Finished training episodes.

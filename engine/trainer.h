@@ -54,6 +54,14 @@ class Trainer {
   static int Resume(const std::string& run_dir, std::FILE* log, int threads_override = 0);
 
   const RunConfig& config() const;
+  // Steps and updates of this session's learning phase (after the random steps) and the wall
+  // time of those iterations (acting, stepping, storing, updating; not evaluations, metrics,
+  // pictures or checkpoints): the end-to-end training rate `bsac bench` reports.
+  struct Throughput {
+    double seconds = 0;
+    int64_t env_steps = 0, updates = 0;
+  };
+  const Throughput& throughput() const;
   // Deterministic evaluation of the current actor on `episodes` fresh episodes.
   EvalResult Evaluate(int episodes, uint64_t eval_index);
 

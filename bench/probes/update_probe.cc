@@ -1,0 +1,117 @@
+#include "bench/probes/update_probe.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <vector>
+
+#include "algo/bsac.h"
+#include "kernels/rng.h"
+
+namespace bsac::probes {
+namespace {
+
+double Now() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+}  // namespace
+
+struct UpdateProbe::Impl {
+  std::unique_ptr<algo::BsacLearner> learner;
+  algo::ReplayBatch batch;
+  uint64_t index = 0;
+  int batch_size = 0;
+};
+
+UpdateProbe::UpdateProbe(const std::string& preset, int obs_size, int action_size, int batch,
+                         int threads, const std::string& variant)
+    : impl_(std::make_unique<Impl>()) {
+  algo::BsacConfig config;
+  config.seed = 1;
+  config.variant = algo::ParseVariant(variant);
+  impl_->batch_size = batch;
+  impl_->learner = std::make_unique<algo::BsacLearner>(
+      algo::MakeBsnPreset(preset, action_size), obs_size, std::vector<float>(action_size, 1.0f),
+      config, threads);
+  algo::ReplayBuffer replay(4096, obs_size, action_size, 1);
+  std::vector<float> obs(obs_size), next(obs_size), act(action_size);
+  for (int i = 0; i < 4096; ++i) {
+    kernels::FillUniform(obs.data(), obs_size, -1, 1, 7, i);
+    kernels::FillUniform(next.data(), obs_size, -1, 1, 8, i);
+    kernels::FillUniform(act.data(), action_size, -1, 1, 9, i);
+    const double reward = std::sin(0.01 * i);
+    const uint8_t term = i % 200 == 199, trunc = 0;
+    replay.Add(obs.data(), act.data(), &reward, &term, &trunc, next.data());
+  }
+  replay.Sample(batch, 3, 0, impl_->batch);
+}
+
+UpdateProbe::~UpdateProbe() = default;
+
+std::string UpdateProbe::Check() {
+  for (int i = 0; i < 3; ++i) {
+    const algo::UpdateStats s = impl_->learner->Update(impl_->batch, impl_->index++);
+    if (!std::isfinite(s.critic_loss) || !std::isfinite(s.actor_loss) ||
+        !std::isfinite(s.value_loss)) {
+      return "update produced a non-finite loss";
+    }
+  }
+  return "";
+}
+
+void UpdateProbe::Update() { impl_->learner->Update(impl_->batch, impl_->index++); }
+
+double UpdateProbe::FlopsPerUpdate() const {
+  return impl_->learner->UpdateFlopsPerSample() * impl_->batch_size;
+}
+
+double UpdateProbe::UpdatesPerSecond(double seconds) {
+  const double start = Now();
+  long n = 0;
+  double now = start;
+  do {
+    Update();
+    ++n;
+    now = Now();
+  } while (now - start < seconds);
+  return n / (now - start);
+}
+
+struct ActProbe::Impl {
+  std::unique_ptr<algo::BsacLearner> learner;
+  std::vector<float> obs, action;
+};
+
+ActProbe::ActProbe(const std::string& preset, int obs_size, int action_size)
+    : impl_(std::make_unique<Impl>()) {
+  algo::BsacConfig config;
+  config.seed = 1;
+  impl_->learner = std::make_unique<algo::BsacLearner>(
+      algo::MakeBsnPreset(preset, action_size), obs_size, std::vector<float>(action_size, 1.0f),
+      config, 1);
+  impl_->obs.resize(obs_size);
+  kernels::FillUniform(impl_->obs.data(), obs_size, -1, 1, 5, 0);
+  impl_->action.resize(action_size);
+}
+
+ActProbe::~ActProbe() = default;
+
+void ActProbe::Act() {
+  impl_->learner->Act(impl_->obs.data(), 1, /*deterministic=*/true, 0, impl_->action.data());
+}
+
+double ActProbe::Microseconds(double seconds) {
+  for (int i = 0; i < 20; ++i) Act();  // warm up (workspace, caches)
+  std::vector<double> per_call;
+  const double start = Now();
+  do {
+    const double t0 = Now();
+    for (int i = 0; i < 50; ++i) Act();
+    per_call.push_back((Now() - t0) / 50 * 1e6);
+  } while (Now() - start < seconds);
+  std::nth_element(per_call.begin(), per_call.begin() + per_call.size() / 2, per_call.end());
+  return per_call[per_call.size() / 2];
+}
+
+}  // namespace bsac::probes

@@ -1,0 +1,54 @@
+// Whole BSAC/SAC updates and batch-1 actions on synthetic data of a task's sizes (shared by
+// bench/update_bench.cc and `bsac bench`).
+//
+// The learner has the default networks (2 x 256) and settings; the replay holds 4096 random
+// transitions and one fixed minibatch is reused (sampling is not what is measured). The flop
+// count of an update is BsacLearner::UpdateFlopsPerSample (multiply-adds x 2 of every forward
+// and backward pass) x batch.
+#pragma once
+
+#include <memory>
+#include <string>
+
+namespace bsac::probes {
+
+class UpdateProbe {
+ public:
+  // obs_size, action_size: the task's; preset: a BSN preset name; variant: "target-q" or
+  // "v-network".
+  UpdateProbe(const std::string& preset, int obs_size, int action_size, int batch, int threads,
+              const std::string& variant = "target-q");
+  ~UpdateProbe();
+  UpdateProbe(const UpdateProbe&) = delete;
+  UpdateProbe& operator=(const UpdateProbe&) = delete;
+
+  // A few updates, checked finite; "" or what went wrong.
+  std::string Check();
+  void Update();
+  double FlopsPerUpdate() const;
+  // Updates for at least `seconds` of wall time; returns updates per second.
+  double UpdatesPerSecond(double seconds);
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+// The whole actor at batch 1 (BsacLearner::Act, deterministic, as when acting for one env).
+class ActProbe {
+ public:
+  ActProbe(const std::string& preset, int obs_size, int action_size);
+  ~ActProbe();
+  ActProbe(const ActProbe&) = delete;
+  ActProbe& operator=(const ActProbe&) = delete;
+  void Act();
+  // Median over batches of calls of the wall time of one call, in microseconds, measured for
+  // at least `seconds`.
+  double Microseconds(double seconds);
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace bsac::probes
