@@ -57,7 +57,7 @@ TEST_P(DenseShapes, ForwardAndBackwardEqualReference) {
 
 INSTANTIATE_TEST_SUITE_P(Shapes, DenseShapes,
                          ::testing::Combine(::testing::Values(1, 6, 19, 256),
-                                            ::testing::Values(1, 14, 17, 393),
+                                            ::testing::Values(1, 11, 14, 17, 24, 25, 393),
                                             ::testing::Values(1, 7, 33, 256)));
 
 TEST(DenseGrouped, EqualsOneCallPerGroup) {
