@@ -20,12 +20,14 @@ using MatrixMap = Eigen::Map<RowMatrix>;
 using ConstVectorMap = Eigen::Map<const Eigen::VectorXf>;
 
 // y[N x B] = b broadcast along rows (or zero): the GEMM then accumulates into it.
+// (Plain fills: Eigen's colwise broadcast was 9% of a batch-1 actor forward.)
 void InitWithBias(float* y, const float* b, int n, int batch) {
-  MatrixMap ym(y, n, batch);
-  if (b != nullptr) {
-    ym.colwise() = ConstVectorMap(b, n);
+  if (b == nullptr) {
+    std::fill_n(y, static_cast<ptrdiff_t>(n) * batch, 0.0f);
+  } else if (batch == 1) {
+    std::copy_n(b, n, y);
   } else {
-    ym.setZero();
+    for (int i = 0; i < n; ++i) std::fill_n(y + static_cast<ptrdiff_t>(i) * batch, batch, b[i]);
   }
 }
 
