@@ -110,7 +110,7 @@ BsacLearner::BsacLearner(BsnSpec spec, int obs_size, std::vector<float> action_s
       arena->Allocate();
     }
     value_.Bind(value_params_, "value/");
-    // Streams apart from the critics' (same seed, other stream numbers through the seed).
+    // A seed of its own: the critics' stream numbers, but other draws.
     value_.Initialize(value_params_, config_.seed ^ 0x56616c75654e6574ull);
     value_target_params_.CopyValuesFrom(value_params_);
   }
@@ -196,19 +196,40 @@ void BsacLearner::RunShards(int batch, const std::function<void(Shard&, int, int
 void BsacLearner::ReduceGrads(kernels::ParamArena& arena, std::vector<float> Shard::*grads,
                               int shards) {
   float* out = arena.grad();
-  const int64_t n = arena.size();
-  float* g0 = (shards_[0].get()->*grads).data();
-  for (int64_t j = 0; j < n; ++j) {
-    out[j] = g0[j];
-    g0[j] = 0.0f;
-  }
-  for (int i = 1; i < shards; ++i) {
-    float* g = (shards_[i].get()->*grads).data();
-    for (int64_t j = 0; j < n; ++j) {
-      out[j] += g[j];
-      g[j] = 0.0f;
+  ParallelRanges(arena.size(), [&](int64_t begin, int64_t end) {
+    float* g0 = (shards_[0].get()->*grads).data();
+    for (int64_t j = begin; j < end; ++j) {
+      out[j] = g0[j];
+      g0[j] = 0.0f;
     }
+    for (int i = 1; i < shards; ++i) {
+      float* g = (shards_[i].get()->*grads).data();
+      for (int64_t j = begin; j < end; ++j) {
+        out[j] += g[j];
+        g[j] = 0.0f;
+      }
+    }
+  });
+}
+
+void BsacLearner::ParallelRanges(int64_t n, const std::function<void(int64_t, int64_t)>& fn) {
+  constexpr int64_t kGrain = 32768;  // elements per range: well above a task's overhead
+  if (arena_->arena.max_concurrency() == 1 || n <= kGrain) {
+    fn(0, n);
+    return;
   }
+  arena_->arena.execute([&] {
+    tbb::parallel_for(
+        tbb::blocked_range<int64_t>(0, n, kGrain),
+        [&](const tbb::blocked_range<int64_t>& r) { fn(r.begin(), r.end()); },
+        tbb::simple_partitioner());
+  });
+}
+
+kernels::Adam::RangeRunner BsacLearner::Runner() {
+  return [this](int64_t n, const std::function<void(int64_t, int64_t)>& fn) {
+    ParallelRanges(n, fn);
+  };
 }
 
 void BsacLearner::UpdateCriticTargetQ(const ReplayBatch& batch, uint64_t update_index,
@@ -248,7 +269,7 @@ void BsacLearner::UpdateCriticTargetQ(const ReplayBatch& batch, uint64_t update_
   stats.critic_loss /= bsz;
   stats.mean_q /= bsz;
   ReduceGrads(critic_params_, &Shard::critic_grad, shards);
-  critic_opt_.Step(critic_params_.data(), critic_params_.grad());
+  critic_opt_.Step(critic_params_.data(), critic_params_.grad(), Runner());
 }
 
 void BsacLearner::UpdateCriticValueNetwork(const ReplayBatch& batch, uint64_t update_index,
@@ -301,9 +322,9 @@ void BsacLearner::UpdateCriticValueNetwork(const ReplayBatch& batch, uint64_t up
   stats.mean_q /= bsz;
   stats.value_loss /= bsz;
   ReduceGrads(critic_params_, &Shard::critic_grad, shards);
-  critic_opt_.Step(critic_params_.data(), critic_params_.grad());
+  critic_opt_.Step(critic_params_.data(), critic_params_.grad(), Runner());
   ReduceGrads(value_params_, &Shard::value_grad, shards);
-  value_opt_.Step(value_params_.data(), value_params_.grad());
+  value_opt_.Step(value_params_.data(), value_params_.grad(), Runner());
 }
 
 void BsacLearner::CriticLossAndBackward(Shard& sh, const ReplayBatch& batch, const float* obs,
@@ -334,6 +355,12 @@ UpdateStats BsacLearner::Update(const ReplayBatch& batch, uint64_t update_index,
   const float inv_b = 1.0f / bsz;
   const std::vector<float> c = EntropyWeights();
   const uint64_t seed = config_.seed;
+  const auto Polyak = [&](kernels::ParamArena& target, const kernels::ParamArena& source) {
+    ParallelRanges(source.size(), [&](int64_t begin, int64_t end) {
+      kernels::PolyakUpdate(target.data() + begin, source.data() + begin, end - begin,
+                            static_cast<float>(config_.tau));
+    });
+  };
 
   UpdateStats stats;
   if (config_.variant == Variant::kValueNetwork) {
@@ -380,7 +407,7 @@ UpdateStats BsacLearner::Update(const ReplayBatch& batch, uint64_t update_index,
   stats.actor_loss /= bsz;
   for (double& lp : mean_log_prob) lp /= bsz;
   ReduceGrads(actor_params_, &Shard::actor_grad, shards);
-  actor_opt_.Step(actor_params_.data(), actor_params_.grad());
+  actor_opt_.Step(actor_params_.data(), actor_params_.grad(), Runner());
 
   // Temperature: d/d log(alpha) of -log(alpha) (log pi + target) averaged over the batch.
   if (config_.auto_alpha) {
@@ -400,11 +427,9 @@ UpdateStats BsacLearner::Update(const ReplayBatch& batch, uint64_t update_index,
   }
 
   if (config_.variant == Variant::kValueNetwork) {
-    kernels::PolyakUpdate(value_target_params_.data(), value_params_.data(), value_params_.size(),
-                          static_cast<float>(config_.tau));
+    Polyak(value_target_params_, value_params_);
   } else {
-    kernels::PolyakUpdate(critic_target_params_.data(), critic_params_.data(),
-                          critic_params_.size(), static_cast<float>(config_.tau));
+    Polyak(critic_target_params_, critic_params_);
   }
   ++updates_;
 

@@ -13,9 +13,11 @@
 // Variant kValueNetwork (the paper's Eqs. 6-8, SAC v1 as in the reference repository): a state
 // value V(s) with a target V'(s) replaces the target critics:
 //   value:  L_V = mean (V(s) - (min_i Q_i(s, a) - sum_n c_n log pi_n(a_n | s, pa)))^2, a ~ pi(s)
-//   critic: y = k r + gamma (1 - terminated) V'(s')   (k: reward scale, 2 by default there)
+//   critic: y = k r + gamma (1 - terminated) V'(s')   (k: reward scale)
 //   actor as above, through the critics after their step; V' <- (1 - tau) V' + tau V.
-// The value and critic losses both use the networks before this update's steps.
+// The value and critic losses both use the networks before this update's steps; V learns at
+// critic_lr. The paper's settings (k = 2, temperature fixed at 1: auto_alpha false) are the
+// engine's defaults for this variant (engine/config.h); BsacConfig's are SAC v2's.
 #pragma once
 
 #include <cstdint>
@@ -118,6 +120,10 @@ class BsacLearner {
   struct Shard;
   void RunShards(int batch, const std::function<void(Shard&, int begin, int size)>& fn);
   void ReduceGrads(kernels::ParamArena& arena, std::vector<float> Shard::*grads, int shards);
+  // fn over [0, n) in fixed ranges on the arena's threads: for the elementwise passes (gradient
+  // reduction, Adam, Polyak), whose results do not depend on the split.
+  void ParallelRanges(int64_t n, const std::function<void(int64_t, int64_t)>& fn);
+  kernels::Adam::RangeRunner Runner();
   // The critic step (and with kValueNetwork the value step); fills the critic part of stats.
   void UpdateCriticTargetQ(const ReplayBatch& batch, uint64_t update_index,
                            const UpdateNoise* noise, const std::vector<float>& c,

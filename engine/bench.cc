@@ -250,7 +250,10 @@ class Bench {
     Trainer::Throughput tp;
     try {
       Trainer trainer(c, null != nullptr ? null : stderr);
-      trainer.Run();
+      const int code = trainer.Run();
+      if (code != kExitDone) {
+        throw std::runtime_error(fmt::format("the end-to-end training run stopped with exit code {}", code));
+      }
       tp = trainer.throughput();
     } catch (...) {
       if (null != nullptr) std::fclose(null);

@@ -78,8 +78,9 @@ struct TrainFlags {
         "mean (the paper: alpha/m per node), sum, or per-node temperatures");
     Add(app, "--variant", &RunConfig::variant,
         "target-q (SAC v2, default) or v-network (the paper's: V net, reward scale 2, fixed alpha)");
-    Add(app, "--reward-scale", &RunConfig::reward_scale, "rewards are multiplied by this in the critic target");
-    Add(app, "--auto-alpha", &RunConfig::auto_alpha, "tune the temperature");
+    Add(app, "--reward-scale", &RunConfig::reward_scale,
+        "rewards are multiplied by this in the critic target (v-network's default: 2)");
+    Add(app, "--auto-alpha", &RunConfig::auto_alpha, "tune the temperature (v-network's default: false)");
     Add(app, "--alpha", &RunConfig::initial_alpha, "initial (or fixed) temperature");
     Add(app, "--max-grad-norm", &RunConfig::max_grad_norm, "gradient-norm clipping, 0: off");
     Add(app, "--shard-size", &RunConfig::shard_size, "samples per update shard (fixed across thread counts)");

@@ -2,6 +2,7 @@
 
 #include <toml++/toml.h>
 
+#include <cmath>
 #include <sstream>
 #include <stdexcept>
 #include <thread>
@@ -71,7 +72,7 @@ void RunConfig::Validate() const {
   Require(keep_checkpoints >= 1, "keep_checkpoints must be at least 1");
   Require(log_every_seconds > 0, "log_every_seconds must be positive");
   Require(!out.empty(), "out (the run folder) must be given");
-  Require(reward_scale > 0, "reward_scale must be positive");
+  Require(std::isfinite(reward_scale) && reward_scale > 0, "reward_scale must be positive and finite");
   algo::ParseEntropyWeighting(entropy_weighting);  // throws for an unknown name
   algo::ParseVariant(variant);
 }

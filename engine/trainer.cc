@@ -202,9 +202,11 @@ int Trainer::Run() {
   s.pool->Reset();
   std::copy(s.pool->obs().begin(), s.pool->obs().end(), s.obs.begin());
   s.progress->Message(fmt::format("bsac: training {} on {} with BSN '{}' ({} nodes), {} steps, seed {}, "
-                                  "{} env(s), {} thread(s); run folder {}",
+                                  "{} env(s), {} thread(s), critic variant {} (reward scale {:g}, "
+                                  "temperature {}); run folder {}",
                                   s.bsn.num_nodes() == 1 ? "SAC" : "BSAC", c.env, s.bsn.name(), s.bsn.num_nodes(), c.steps, c.seed, c.envs,
-                                  c.ResolvedThreads(), c.out));
+                                  c.ResolvedThreads(), c.variant, c.reward_scale,
+                                  c.auto_alpha ? "tuned" : fmt::format("fixed at {:g}", c.initial_alpha), c.out));
   return Loop();
 }
 
@@ -442,7 +444,8 @@ class BytesReader {
   size_t pos_ = 0;
 };
 
-constexpr uint32_t kTrainerStateVersion = 1;
+// 2: value_loss appended (the V-network variant); 1 is read as value_loss 0.
+constexpr uint32_t kTrainerStateVersion = 2;
 
 }  // namespace
 
@@ -467,7 +470,7 @@ void Trainer::Checkpoint(double session_seconds) {
   b.PutVector(s.obs);
   b.Put(static_cast<int32_t>(c.envs));
   for (int e = 0; e < c.envs; ++e) b.PutString(s.pool->env(e).Snapshot());
-  b.Put(s.last_stats.value_loss);  // last: states written before the V variant end above
+  b.Put(s.last_stats.value_loss);  // since version 2
 
   CheckpointInfo info;
   info.task_id = c.env;
@@ -505,8 +508,11 @@ int Trainer::Resume(const std::string& run_dir, std::FILE* log, int threads_over
   CheckpointInfo info;
   LoadCheckpoint(*latest, *s.learner, &info, config.env);
   BytesReader r(info.trainer_state);
-  if (r.Get<uint32_t>() != kTrainerStateVersion) {
-    throw std::runtime_error(*latest + ": trainer state of another version");
+  const uint32_t state_version = r.Get<uint32_t>();
+  if (state_version != 1 && state_version != kTrainerStateVersion) {
+    throw std::runtime_error(*latest + ": trainer state of version " +
+                             std::to_string(state_version) + ", this engine reads 1 and " +
+                             std::to_string(kTrainerStateVersion) + " (a newer engine wrote it?)");
   }
   s.step = r.Get<int64_t>();
   s.episodes = r.Get<int64_t>();
@@ -528,7 +534,7 @@ int Trainer::Resume(const std::string& run_dir, std::FILE* log, int threads_over
   s.obs = obs;
   s.pool->Reset();
   for (int e = 0; e < config.envs; ++e) s.pool->env(e).Restore(r.GetString());
-  if (!r.done()) s.last_stats.value_loss = r.Get<double>();
+  if (state_version >= 2) s.last_stats.value_loss = r.Get<double>();
   if (!r.done()) throw std::runtime_error(*latest + ": trailing bytes in the trainer state");
 
   const fs::path dump = dir / "checkpoints" / "replay.h5";

@@ -9,7 +9,7 @@ namespace bsac::kernels {
 Adam::Adam(int64_t size, AdamConfig config)
     : config_(config), m_(static_cast<size_t>(size), 0.0f), v_(static_cast<size_t>(size), 0.0f) {}
 
-double Adam::Step(float* params, float* grad) {
+double Adam::Step(float* params, float* grad, const RangeRunner& run) {
   const int64_t n = size();
   double norm = 0.0;
   if (config_.max_grad_norm > 0.0) {
@@ -32,11 +32,18 @@ double Adam::Step(float* params, float* grad) {
   const float eps = static_cast<float>(config_.eps);
   float* m = m_.data();
   float* v = v_.data();
-  for (int64_t i = 0; i < n; ++i) {
-    const float g = grad[i];
-    m[i] = b1 * m[i] + one_minus_b1 * g;
-    v[i] = b2 * v[i] + one_minus_b2 * g * g;
-    params[i] -= step_size * m[i] / (std::sqrt(v[i]) / bias2_sqrt + eps);
+  const auto update = [&](int64_t begin, int64_t end) {
+    for (int64_t i = begin; i < end; ++i) {
+      const float g = grad[i];
+      m[i] = b1 * m[i] + one_minus_b1 * g;
+      v[i] = b2 * v[i] + one_minus_b2 * g * g;
+      params[i] -= step_size * m[i] / (std::sqrt(v[i]) / bias2_sqrt + eps);
+    }
+  };
+  if (run) {
+    run(n, update);
+  } else {
+    update(0, n);
   }
   return norm;
 }

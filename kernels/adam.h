@@ -5,6 +5,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <vector>
 
 namespace bsac::kernels {
@@ -24,10 +25,14 @@ class Adam {
   Adam() = default;
   Adam(int64_t size, AdamConfig config);
 
+  // Runs fn over [0, n) split into ranges, possibly at once on several threads (the update is
+  // elementwise, so the result does not depend on the split).
+  using RangeRunner = std::function<void(int64_t n, const std::function<void(int64_t, int64_t)>& fn)>;
+
   // One step on params[size] with grad[size]. Clipping (if on) scales grad in place.
   // With clipping on, returns the gradient's global L2 norm before clipping; else 0 (the norm is
-  // not computed).
-  double Step(float* params, float* grad);
+  // not computed). `run` (optional) spreads the elementwise part over threads.
+  double Step(float* params, float* grad, const RangeRunner& run = {});
 
   const AdamConfig& config() const { return config_; }
   int64_t step_count() const { return step_; }

@@ -109,7 +109,7 @@ void ProjectSmallForwardRows(float* y, const float* w, const float* b, const flo
 template <int O>
 void ProjectSmallForward(float* y, const float* w, const float* b, const float* obs, int m,
                          int batch) {
-  constexpr int kBlock = 512, kRows = O <= 12 ? 2 : 1;  // R x O weights + R x 4 + 1 registers
+  constexpr int kBlock = 512, kRows = O <= 11 ? 2 : 1;  // R x O weights + R x 4 + 1 <= 32 registers
   alignas(64) float xt[O * kBlock];
   for (int s0 = 0; s0 < batch; s0 += kBlock) {
     const int len = std::min(kBlock, batch - s0), padded = (len + 63) & ~63;

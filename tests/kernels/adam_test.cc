@@ -2,7 +2,10 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <functional>
+#include <vector>
 
 namespace bsac::kernels {
 namespace {
@@ -55,6 +58,39 @@ TEST(Adam, ClipsTheGlobalGradientNorm) {
   Adam unclipped(1, AdamConfig{0.1, 0.9, 0.999, 1e-8, 1.0});
   unclipped.Step(q, small);
   EXPECT_EQ(small[0], 0.5f);
+}
+
+}  // namespace
+}  // namespace bsac::kernels
+
+namespace bsac::kernels {
+namespace {
+
+// A step run through a range runner (as the learner spreads it over threads) equals the
+// serial step bit for bit, whatever the split; every element is updated exactly once.
+TEST(Adam, RangeRunnerGivesTheSerialResult) {
+  const int64_t n = 1000;
+  std::vector<float> p1(n), g(n);
+  for (int64_t i = 0; i < n; ++i) {
+    p1[i] = std::sin(0.1f * i);
+    g[i] = std::cos(0.37f * i);
+  }
+  auto p2 = p1;
+  Adam serial(n, AdamConfig{1e-2}), split(n, AdamConfig{1e-2});
+  int calls = 0;
+  const Adam::RangeRunner runner = [&](int64_t size, const std::function<void(int64_t, int64_t)>& fn) {
+    for (int64_t b = size; b > 0; b -= 97) fn(std::max<int64_t>(0, b - 97), b);  // backwards
+    ++calls;
+  };
+  for (int s = 0; s < 3; ++s) {
+    serial.Step(p1.data(), g.data());
+    split.Step(p2.data(), g.data(), runner);
+  }
+  EXPECT_EQ(calls, 3);
+  EXPECT_EQ(p1, p2);
+  EXPECT_EQ(serial.first_moment(), split.first_moment());
+  EXPECT_EQ(serial.second_moment(), split.second_moment());
+  EXPECT_NE(p1[5], std::sin(0.5f));  // the parameters moved
 }
 
 }  // namespace

@@ -48,6 +48,9 @@ TEST_P(DenseShapes, ForwardAndBackwardEqualReference) {
   StateProjectionForward(y.data(), w.data(), b.data(), obs.data(), n, k, batch);
   StateProjectionForwardReference(y_ref.data(), w.data(), b.data(), obs.data(), n, k, batch);
   EXPECT_LE(WorstRatio(y.data(), y_ref.data(), int64_t(y.size()), Tol(k), 1e-6), 1.0);
+  StateProjectionForward(y.data(), w.data(), nullptr, obs.data(), n, k, batch);  // no bias
+  StateProjectionForwardReference(y_ref.data(), w.data(), nullptr, obs.data(), n, k, batch);
+  EXPECT_LE(WorstRatio(y.data(), y_ref.data(), int64_t(y.size()), Tol(k), 1e-6), 1.0);
   StateProjectionBackward(dw.data(), db.data(), dy.data(), obs.data(), n, k, batch);
   StateProjectionBackwardReference(dw_ref.data(), db_ref.data(), dy.data(), obs.data(), n, k,
                                    batch);
@@ -58,7 +61,7 @@ TEST_P(DenseShapes, ForwardAndBackwardEqualReference) {
 INSTANTIATE_TEST_SUITE_P(Shapes, DenseShapes,
                          ::testing::Combine(::testing::Values(1, 6, 19, 256),
                                             ::testing::Values(1, 11, 14, 17, 24, 25, 393),
-                                            ::testing::Values(1, 7, 33, 256)));
+                                            ::testing::Values(1, 7, 33, 256, 1030)));
 
 TEST(DenseGrouped, EqualsOneCallPerGroup) {
   const int g = 3, n = 21, k = 13, batch = 9;
