@@ -195,20 +195,17 @@ void BsacLearner::RunShards(int batch, const std::function<void(Shard&, int, int
 // zero, and zeroing them here costs no extra read (a separate fill was 8% of an update).
 void BsacLearner::ReduceGrads(kernels::ParamArena& arena, std::vector<float> Shard::*grads,
                               int shards) {
+  // out = sum of the shard buffers in shard order; each buffer zeroed as it is read.
+  const auto add = [](float* __restrict out, float* __restrict g, int64_t begin, int64_t end,
+                      bool first) {
+    for (int64_t j = begin; j < end; ++j) {
+      out[j] = first ? g[j] : out[j] + g[j];
+      g[j] = 0.0f;
+    }
+  };
   float* out = arena.grad();
   ParallelRanges(arena.size(), [&](int64_t begin, int64_t end) {
-    float* g0 = (shards_[0].get()->*grads).data();
-    for (int64_t j = begin; j < end; ++j) {
-      out[j] = g0[j];
-      g0[j] = 0.0f;
-    }
-    for (int i = 1; i < shards; ++i) {
-      float* g = (shards_[i].get()->*grads).data();
-      for (int64_t j = begin; j < end; ++j) {
-        out[j] += g[j];
-        g[j] = 0.0f;
-      }
-    }
+    for (int i = 0; i < shards; ++i) add(out, (shards_[i].get()->*grads).data(), begin, end, i == 0);
   });
 }
 

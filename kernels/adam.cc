@@ -5,6 +5,24 @@
 #include "kernels/loss.h"
 
 namespace bsac::kernels {
+namespace {
+
+struct Coefficients {
+  float b1, one_minus_b1, b2, one_minus_b2, step_size, bias2_sqrt, eps;
+};
+
+// Elements [begin, end) of one step; restrict-qualified so that the loop vectorises.
+void AdamRange(float* __restrict params, const float* __restrict grad, float* __restrict m,
+               float* __restrict v, int64_t begin, int64_t end, const Coefficients c) {
+  for (int64_t i = begin; i < end; ++i) {
+    const float g = grad[i];
+    m[i] = c.b1 * m[i] + c.one_minus_b1 * g;
+    v[i] = c.b2 * v[i] + c.one_minus_b2 * g * g;
+    params[i] -= c.step_size * m[i] / (std::sqrt(v[i]) / c.bias2_sqrt + c.eps);
+  }
+}
+
+}  // namespace
 
 Adam::Adam(int64_t size, AdamConfig config)
     : config_(config), m_(static_cast<size_t>(size), 0.0f), v_(static_cast<size_t>(size), 0.0f) {}
@@ -25,21 +43,16 @@ double Adam::Step(float* params, float* grad, const RangeRunner& run) {
   // its Python-float scalars.
   const double bias1 = 1.0 - std::pow(config_.beta1, static_cast<double>(step_));
   const double bias2 = 1.0 - std::pow(config_.beta2, static_cast<double>(step_));
-  const float b1 = static_cast<float>(config_.beta1), one_minus_b1 = static_cast<float>(1.0 - config_.beta1);
-  const float b2 = static_cast<float>(config_.beta2), one_minus_b2 = static_cast<float>(1.0 - config_.beta2);
-  const float step_size = static_cast<float>(config_.lr / bias1);
-  const float bias2_sqrt = static_cast<float>(std::sqrt(bias2));
-  const float eps = static_cast<float>(config_.eps);
+  const Coefficients c{static_cast<float>(config_.beta1),
+                       static_cast<float>(1.0 - config_.beta1),
+                       static_cast<float>(config_.beta2),
+                       static_cast<float>(1.0 - config_.beta2),
+                       static_cast<float>(config_.lr / bias1),
+                       static_cast<float>(std::sqrt(bias2)),
+                       static_cast<float>(config_.eps)};
   float* m = m_.data();
   float* v = v_.data();
-  const auto update = [&](int64_t begin, int64_t end) {
-    for (int64_t i = begin; i < end; ++i) {
-      const float g = grad[i];
-      m[i] = b1 * m[i] + one_minus_b1 * g;
-      v[i] = b2 * v[i] + one_minus_b2 * g * g;
-      params[i] -= step_size * m[i] / (std::sqrt(v[i]) / bias2_sqrt + eps);
-    }
-  };
+  const auto update = [=](int64_t begin, int64_t end) { AdamRange(params, grad, m, v, begin, end, c); };
   if (run) {
     run(n, update);
   } else {
