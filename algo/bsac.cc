@@ -229,99 +229,71 @@ kernels::Adam::RangeRunner BsacLearner::Runner() {
   };
 }
 
-void BsacLearner::UpdateCriticTargetQ(const ReplayBatch& batch, uint64_t update_index,
-                                      const UpdateNoise* noise, const std::vector<float>& c,
-                                      UpdateStats& stats) {
+void BsacLearner::UpdateCritic(const ReplayBatch& batch, uint64_t update_index,
+                               const UpdateNoise* noise, const std::vector<float>& c,
+                               UpdateStats& stats) {
   const int bsz = batch.batch, a = actor_.action_size(), m = actor_.spec().num_nodes();
   const int o = actor_.obs_size();
   const int shards = (bsz + config_.shard_size - 1) / config_.shard_size;
   const float gamma = static_cast<float>(config_.gamma), inv_b = 1.0f / bsz;
   const float scale = static_cast<float>(config_.reward_scale);
-  const uint64_t seed = config_.seed;
+  const bool v_net = config_.variant == Variant::kValueNetwork;
 
-  // Soft Bellman targets from the target critics and fresh next actions.
   RunShards(bsz, [&](Shard& sh, int begin, int size) {
     const float* obs = batch.obs.data() + int64_t{begin} * o;
     const float* next_obs = batch.next_obs.data() + int64_t{begin} * o;
+    // The soft value min_i Q_i(x, a) - sum_n c_n log pi_n(a_n), a ~ pi(x): at x = s' through
+    // the target critics (target-q), or at x = s through the critics before their step, as
+    // V(s)'s target (v-network). No gradient into the actor or the critics.
+    const float* x = v_net ? obs : next_obs;
     if (noise != nullptr) {
       CopyColumns(sh.next_noise.data(), noise->next_action, a, bsz, begin, size);
     } else {
-      FillNoise(sh.next_noise.data(), a, begin, size, seed, update_index, kNextAction);
+      FillNoise(sh.next_noise.data(), a, begin, size, config_.seed, update_index, kNextAction);
     }
-    actor_.Forward(actor_params_.data(), next_obs, sh.next_noise.data(), sh.next_ws);
-    critic_.Forward(critic_target_params_.data(), next_obs, sh.next_ws.action.data(),
-                    sh.target_ws);
+    actor_.Forward(actor_params_.data(), x, sh.next_noise.data(), sh.next_ws);
+    critic_.Forward(v_net ? critic_params_.data() : critic_target_params_.data(), x,
+                    sh.next_ws.action.data(), sh.target_ws);
     for (int b = 0; b < size; ++b) {
       float soft_v = std::min(sh.target_ws.q[b], sh.target_ws.q[size + b]);
       for (int k = 0; k < m; ++k) soft_v -= c[k] * sh.next_ws.node_log_prob[k * size + b];
+      sh.target[b] = soft_v;
+    }
+    if (v_net) {
+      // L_V, then the critic target from V'(s').
+      value_.Forward(value_params_.data(), obs, nullptr, sh.value_ws);
+      sh.value_loss = 0;
+      for (int b = 0; b < size; ++b) {
+        const float diff = sh.value_ws.q[b] - sh.target[b];
+        sh.value_loss += double{diff} * diff;
+        sh.value_ws.dq[b] = 2.0f * diff * inv_b;
+      }
+      value_.Backward(value_params_.data(), sh.value_grad.data(), obs, nullptr, false,
+                      sh.value_ws);
+      value_.Forward(value_target_params_.data(), next_obs, nullptr, sh.value_target_ws);
+      std::copy_n(sh.value_target_ws.q.data(), size, sh.target.data());
+    }
+    // y = k r + gamma (1 - terminated) next value.
+    for (int b = 0; b < size; ++b) {
       const int g = begin + b;
-      sh.target[b] = scale * batch.reward[g] + gamma * (1.0f - batch.terminated[g]) * soft_v;
+      sh.target[b] = scale * batch.reward[g] + gamma * (1.0f - batch.terminated[g]) * sh.target[b];
     }
     CriticLossAndBackward(sh, batch, obs, begin, size, inv_b);
   });
   for (int i = 0; i < shards; ++i) {
     stats.critic_loss += shards_[i]->critic_loss;
     stats.mean_q += shards_[i]->q_sum;
-  }
-  stats.critic_loss /= bsz;
-  stats.mean_q /= bsz;
-  ReduceGrads(critic_params_, &Shard::critic_grad, shards);
-  critic_opt_.Step(critic_params_.data(), critic_params_.grad(), Runner());
-}
-
-void BsacLearner::UpdateCriticValueNetwork(const ReplayBatch& batch, uint64_t update_index,
-                                           const UpdateNoise* noise, const std::vector<float>& c,
-                                           UpdateStats& stats) {
-  const int bsz = batch.batch, a = actor_.action_size(), m = actor_.spec().num_nodes();
-  const int o = actor_.obs_size();
-  const int shards = (bsz + config_.shard_size - 1) / config_.shard_size;
-  const float gamma = static_cast<float>(config_.gamma), inv_b = 1.0f / bsz;
-  const float scale = static_cast<float>(config_.reward_scale);
-  const uint64_t seed = config_.seed;
-
-  RunShards(bsz, [&](Shard& sh, int begin, int size) {
-    const float* obs = batch.obs.data() + int64_t{begin} * o;
-    const float* next_obs = batch.next_obs.data() + int64_t{begin} * o;
-    // Value: V(s) towards min_i Q_i(s, a) - sum_n c_n log pi_n, a ~ pi(s), critics before
-    // their step (no gradient into the actor or the critics).
-    if (noise != nullptr) {
-      CopyColumns(sh.next_noise.data(), noise->next_action, a, bsz, begin, size);
-    } else {
-      FillNoise(sh.next_noise.data(), a, begin, size, seed, update_index, kNextAction);
-    }
-    actor_.Forward(actor_params_.data(), obs, sh.next_noise.data(), sh.next_ws);
-    critic_.Forward(critic_params_.data(), obs, sh.next_ws.action.data(), sh.target_ws);
-    value_.Forward(value_params_.data(), obs, nullptr, sh.value_ws);
-    sh.value_loss = 0;
-    for (int b = 0; b < size; ++b) {
-      float soft_v = std::min(sh.target_ws.q[b], sh.target_ws.q[size + b]);
-      for (int k = 0; k < m; ++k) soft_v -= c[k] * sh.next_ws.node_log_prob[k * size + b];
-      const float diff = sh.value_ws.q[b] - soft_v;
-      sh.value_loss += double{diff} * diff;
-      sh.value_ws.dq[b] = 2.0f * diff * inv_b;
-    }
-    value_.Backward(value_params_.data(), sh.value_grad.data(), obs, nullptr, false, sh.value_ws);
-    // Critic: y = k r + gamma (1 - terminated) V'(s').
-    value_.Forward(value_target_params_.data(), next_obs, nullptr, sh.value_target_ws);
-    for (int b = 0; b < size; ++b) {
-      const int g = begin + b;
-      sh.target[b] = scale * batch.reward[g] +
-                     gamma * (1.0f - batch.terminated[g]) * sh.value_target_ws.q[b];
-    }
-    CriticLossAndBackward(sh, batch, obs, begin, size, inv_b);
-  });
-  for (int i = 0; i < shards; ++i) {
-    stats.critic_loss += shards_[i]->critic_loss;
-    stats.mean_q += shards_[i]->q_sum;
-    stats.value_loss += shards_[i]->value_loss;
+    if (v_net) stats.value_loss += shards_[i]->value_loss;
   }
   stats.critic_loss /= bsz;
   stats.mean_q /= bsz;
   stats.value_loss /= bsz;
   ReduceGrads(critic_params_, &Shard::critic_grad, shards);
   critic_opt_.Step(critic_params_.data(), critic_params_.grad(), Runner());
-  ReduceGrads(value_params_, &Shard::value_grad, shards);
-  value_opt_.Step(value_params_.data(), value_params_.grad(), Runner());
+  if (v_net) {
+    ReduceGrads(value_params_, &Shard::value_grad, shards);
+    value_opt_.Step(value_params_.data(), value_params_.grad(), Runner());
+  }
 }
 
 void BsacLearner::CriticLossAndBackward(Shard& sh, const ReplayBatch& batch, const float* obs,
@@ -360,11 +332,7 @@ UpdateStats BsacLearner::Update(const ReplayBatch& batch, uint64_t update_index,
   };
 
   UpdateStats stats;
-  if (config_.variant == Variant::kValueNetwork) {
-    UpdateCriticValueNetwork(batch, update_index, noise, c, stats);
-  } else {
-    UpdateCriticTargetQ(batch, update_index, noise, c, stats);
-  }
+  UpdateCritic(batch, update_index, noise, c, stats);
 
   // Actor: reparameterised actions through the updated critics.
   RunShards(bsz, [&](Shard& sh, int begin, int size) {

@@ -125,12 +125,8 @@ class BsacLearner {
   void ParallelRanges(int64_t n, const std::function<void(int64_t, int64_t)>& fn);
   kernels::Adam::RangeRunner Runner();
   // The critic step (and with kValueNetwork the value step); fills the critic part of stats.
-  void UpdateCriticTargetQ(const ReplayBatch& batch, uint64_t update_index,
-                           const UpdateNoise* noise, const std::vector<float>& c,
-                           UpdateStats& stats);
-  void UpdateCriticValueNetwork(const ReplayBatch& batch, uint64_t update_index,
-                                const UpdateNoise* noise, const std::vector<float>& c,
-                                UpdateStats& stats);
+  void UpdateCritic(const ReplayBatch& batch, uint64_t update_index, const UpdateNoise* noise,
+                    const std::vector<float>& c, UpdateStats& stats);
   // L_Q against the shard's targets sh.target; critic gradients into sh.critic_grad.
   void CriticLossAndBackward(Shard& sh, const ReplayBatch& batch, const float* obs, int begin,
                              int size, float inv_b);
