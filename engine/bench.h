@@ -12,7 +12,7 @@
 namespace bsac::engine {
 
 struct BenchOptions {
-  bool quick = false;            // Hopper rows only and shorter measurements (about 30 s)
+  bool quick = false;            // Hopper rows only and shorter measurements (about 10 s)
   double seconds = 0;            // per measured row; 0: 1.0 (0.25 with quick)
   int threads = 0;               // T of the multi-threaded rows; 0: all cores
   int64_t e2e_steps = 0;         // learning steps of the end-to-end row; 0: 3000 (400 quick)

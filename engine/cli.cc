@@ -186,7 +186,7 @@ int RunCli(int argc, const char* const* argv, const vecenv::MujocoVersion& mujoc
       "bench", "Throughput of this machine: pool vs raw MuJoCo, updates/s and GFLOP/s against the "
                "FMA peak, actor latency, end-to-end training rate");
   BenchOptions bench_options;
-  bench->add_flag("--quick", bench_options.quick, "Hopper rows only, shorter measurements (~30 s)");
+  bench->add_flag("--quick", bench_options.quick, "Hopper rows only, shorter measurements (~10 s)");
   bench->add_option("--seconds", bench_options.seconds, "seconds per measured row (default 1, quick 0.25)")
       ->check(CLI::PositiveNumber);
   bench->add_option("--threads", bench_options.threads, "threads of the multi-threaded rows (0: all cores)")
