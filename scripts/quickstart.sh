@@ -9,6 +9,6 @@ bsac_install_packages
 bsac_build build
 ./build/engine/bsac --version
 run="runs/quickstart-$(date +%Y%m%d-%H%M%S)"
-./build/engine/bsac train --env Hopper-v2 --bsn hopper-3p --steps 80000 --eval-every 5000 \
+./build/engine/bsac train --env Hopper-v2 --bsn hopper-3p --steps 150000 --eval-every 5000 \
   --seed 0 --out "$run" "$@"
 echo "== results in $run: config.toml, metrics.csv, learning_curve.png, checkpoints/"
