@@ -86,7 +86,9 @@ CheckpointInfo MakeInfo() {
 }
 
 bool SameArena(const kernels::ParamArena& a, const kernels::ParamArena& b) {
-  return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(float)) == 0;
+  if (a.size() != b.size()) return false;
+  // An empty arena (the other variant's networks) has no data pointer to compare.
+  return a.size() == 0 || std::memcmp(a.data(), b.data(), a.size() * sizeof(float)) == 0;
 }
 
 // Everything a checkpoint restores, compared exactly.
