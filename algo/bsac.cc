@@ -195,7 +195,6 @@ void BsacLearner::RunShards(int batch, const std::function<void(Shard&, int, int
 // zero, and zeroing them here costs no extra read (a separate fill was 8% of an update).
 void BsacLearner::ReduceGrads(kernels::ParamArena& arena, std::vector<float> Shard::*grads,
                               int shards) {
-  // out = sum of the shard buffers in shard order; each buffer zeroed as it is read.
   const auto add = [](float* __restrict out, float* __restrict g, int64_t begin, int64_t end,
                       bool first) {
     for (int64_t j = begin; j < end; ++j) {
