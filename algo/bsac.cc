@@ -186,7 +186,7 @@ void BsacLearner::RunShards(int batch, const std::function<void(Shard&, int, int
                std::min(config_.shard_size, batch - i * config_.shard_size));
           }
         },
-        tbb::simple_partitioner());
+        tbb::static_partitioner());
   });
 }
 
@@ -218,7 +218,7 @@ void BsacLearner::ParallelRanges(int64_t n, const std::function<void(int64_t, in
     tbb::parallel_for(
         tbb::blocked_range<int64_t>(0, n, kGrain),
         [&](const tbb::blocked_range<int64_t>& r) { fn(r.begin(), r.end()); },
-        tbb::simple_partitioner());
+        tbb::static_partitioner());
   });
 }
 
