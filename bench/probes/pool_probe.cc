@@ -7,7 +7,6 @@
 #include <chrono>
 #include <cstring>
 #include <thread>
-#include <tuple>
 #include <vector>
 
 #include "vecenv/pool.h"
