@@ -43,8 +43,9 @@ __m512d Widen(const float* p) {
 #endif
 
 #if defined(__AVX512F__)
-// The state projection for small observations (Hopper 11, Walker2d 17): a GEMM with K = O this
-// small leaves OpenBLAS at 0.2-0.5 of the FMA peak, so these register kernels take O <= 24.
+// The state projection for small observations (Hopper 11, Walker2d 17), and the weight gradient
+// of any dense layer with K <= 24 inputs (the action parts of critics, parents' actions): a GEMM
+// with K this small leaves OpenBLAS at 0.2-0.5 of the FMA peak, so register kernels take them.
 // Below kSmallMinBatch samples the padding to whole vectors costs more than it saves (batch 1
 // is a GEMV in gemm.cc).
 constexpr int kSmallObs = 24, kSmallMinBatch = 32;
@@ -134,80 +135,235 @@ inline __m512 Shuffle(__m512 a, Int16 index) {
   return reinterpret_cast<__m512>(__builtin_shuffle(reinterpret_cast<Float16>(a), index));
 }
 
-// The lane sums of a, b, c, d (in this order) added to dst[0..count): 256- then 128-bit halves
-// folded across the four vectors, then two in-lane swaps (about 4 instructions per sum instead
-// of 8 for four separate reductions).
-void AddLaneSums4(float* dst, int count, __m512 a, __m512 b, __m512 c, __m512 d) {
+// Lane j of the result = the sum of the 16 lanes of v[j]: a transpose-and-add tree (30 two-source
+// shuffles and 15 adds for 16 sums, against about 5 instructions per sum one at a time). The
+// tree leaves input slot k's sum in lane kLane(k); the inputs enter in the slots that undo that.
+inline __m512 LaneSums16(const __m512 (&v)[16]) {
+  constexpr int kSlot[16] = {0, 8, 4, 12, 1, 9, 5, 13, 2, 10, 6, 14, 3, 11, 7, 15};
+  // Halves of 256 bits: t[p] = 8 partials of in[2p] (lanes 0-7) and of in[2p + 1] (8-15).
   const Int16 lo256 = {0, 1, 2, 3, 4, 5, 6, 7, 16, 17, 18, 19, 20, 21, 22, 23};
   const Int16 hi256 = {8, 9, 10, 11, 12, 13, 14, 15, 24, 25, 26, 27, 28, 29, 30, 31};
+  // Then 128-bit chunks: u[q] chunk c = 4 partials of in[4q + c].
   const Int16 even128 = {0, 1, 2, 3, 8, 9, 10, 11, 16, 17, 18, 19, 24, 25, 26, 27};
   const Int16 odd128 = {4, 5, 6, 7, 12, 13, 14, 15, 20, 21, 22, 23, 28, 29, 30, 31};
+  // Then pairs: w[r] chunk c = 2 partials of in[8r + c], then 2 of in[8r + 4 + c].
+  const Int16 lo64 = {0, 1, 16, 17, 4, 5, 20, 21, 8, 9, 24, 25, 12, 13, 28, 29};
+  const Int16 hi64 = {2, 3, 18, 19, 6, 7, 22, 23, 10, 11, 26, 27, 14, 15, 30, 31};
+  // Last the single lanes, alternating between w[0] and w[1].
+  const Int16 even32 = {0, 16, 2, 18, 4, 20, 6, 22, 8, 24, 10, 26, 12, 28, 14, 30};
+  const Int16 odd32 = {1, 17, 3, 19, 5, 21, 7, 23, 9, 25, 11, 27, 13, 29, 15, 31};
+  __m512 in[16], t[8], u[4], w[2];
+  #pragma GCC unroll 16
+  for (int j = 0; j < 16; ++j) in[kSlot[j]] = v[j];
+  #pragma GCC unroll 8
+  for (int p = 0; p < 8; ++p) {
+    t[p] = _mm512_add_ps(Shuffle(in[2 * p], in[2 * p + 1], lo256),
+                         Shuffle(in[2 * p], in[2 * p + 1], hi256));
+  }
+  #pragma GCC unroll 4
+  for (int q = 0; q < 4; ++q) {
+    u[q] = _mm512_add_ps(Shuffle(t[2 * q], t[2 * q + 1], even128),
+                         Shuffle(t[2 * q], t[2 * q + 1], odd128));
+  }
+  #pragma GCC unroll 2
+  for (int r = 0; r < 2; ++r) {
+    w[r] = _mm512_add_ps(Shuffle(u[2 * r], u[2 * r + 1], lo64),
+                         Shuffle(u[2 * r], u[2 * r + 1], hi64));
+  }
+  return _mm512_add_ps(Shuffle(w[0], w[1], even32), Shuffle(w[0], w[1], odd32));
+}
+
+// The sum of the lanes of v.
+inline float LaneSum(__m512 v) {
+  const Int16 hi256 = {8, 9, 10, 11, 12, 13, 14, 15, 0, 1, 2, 3, 4, 5, 6, 7};
+  const Int16 hi128 = {4, 5, 6, 7, 0, 1, 2, 3, 12, 13, 14, 15, 8, 9, 10, 11};
   const Int16 swap64 = {2, 3, 0, 1, 6, 7, 4, 5, 10, 11, 8, 9, 14, 15, 12, 13};
   const Int16 swap32 = {1, 0, 3, 2, 5, 4, 7, 6, 9, 8, 11, 10, 13, 12, 15, 14};
-  const Int16 pick = {0, 4, 8, 12, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0};
-  // ab: a's two 256-bit halves summed in lanes 0-7, b's in 8-15; cd alike.
-  const __m512 ab = _mm512_add_ps(Shuffle(a, b, lo256), Shuffle(a, b, hi256));
-  const __m512 cd = _mm512_add_ps(Shuffle(c, d, lo256), Shuffle(c, d, hi256));
-  // One 128-bit lane each for a, b, c, d, then the sums within the lanes.
-  __m512 t = _mm512_add_ps(Shuffle(ab, cd, even128), Shuffle(ab, cd, odd128));
-  t = _mm512_add_ps(t, Shuffle(t, swap64));
-  t = _mm512_add_ps(t, Shuffle(t, swap32));
-  const __mmask16 mask = TailMask(count);
-  _mm512_mask_storeu_ps(dst, mask, _mm512_add_ps(_mm512_maskz_loadu_ps(mask, dst), Shuffle(t, pick)));
+  v = _mm512_add_ps(v, Shuffle(v, hi256));
+  v = _mm512_add_ps(v, Shuffle(v, hi128));
+  v = _mm512_add_ps(v, Shuffle(v, swap64));
+  v = _mm512_add_ps(v, Shuffle(v, swap32));
+  return v[0];
 }
 
-// dw[i, j] += sum over the block of dy[i, s] xt[j, s] for rows [i, i + R): R x O accumulators.
-template <int O, int R>
-void ProjectSmallBackwardRows(float* dw, const float* dy, const float* xt, int block, int i,
-                              int batch, int s0, int len) {
-  __m512 acc[R][O];
+// The 16 lanes of v widened to double and added pairwise: lanes i and i + 8 -> lane i.
+// (_mm512_maskz_cvtps_pd: the unmasked intrinsic trips GCC 12's -Wmaybe-uninitialized, and a
+// __builtin_convertvector came out as four 128-bit conversions.)
+inline __m512d WidenedHalves(__m512 v) {
+  using Float8 = float __attribute__((vector_size(32)));
+  const Float16 f = reinterpret_cast<Float16>(v);
+  const Float8 lo = __builtin_shufflevector(f, f, 0, 1, 2, 3, 4, 5, 6, 7);
+  const Float8 hi = __builtin_shufflevector(f, f, 8, 9, 10, 11, 12, 13, 14, 15);
+  return _mm512_add_pd(_mm512_maskz_cvtps_pd(0xFF, reinterpret_cast<__m256>(lo)),
+                       _mm512_maskz_cvtps_pd(0xFF, reinterpret_cast<__m256>(hi)));
+}
+
+// The weight-gradient kernels stage each block of up to kDwBlock samples of the layer input as
+// rows kDwStride floats apart (rows apart from 2 KB multiples: L1 sets), so that the R x O
+// loads of the inner loop use fixed offsets.
+constexpr int kDwBlock = 512, kDwStride = kDwBlock + 16;
+
+// Rows r < R of dy (row r at dy + r * ldy) and columns [J, J + C) (C <= 16) of the O, over
+// samples [0, len): stage[r * O + j] = sum_s dy[r, s] xt[j, s] (row j of xt at
+// xt + j * kDwStride), and with kBias bias[8r .. 8r + 8) += the lane sums of dy's rows, in float
+// over 128 samples and in double beyond (in memory: one more vector register per row made GCC
+// spill an accumulator). R x C vector accumulators along the samples; each row's C sums then
+// leave the registers as one vector. At J = 0 it is stored unmasked: its spare lanes land on
+// later columns of the row or on the next row, which are written after it.
+template <int O, int J, int C, int R, bool kBias>
+void SmallDwTile(float* stage, double* bias, const float* dy, int64_t ldy, const float* xt,
+                 int len) {
+  static_assert(C >= 1 && C <= 16 && J + C <= O);
+  __m512 acc[R][C];
   #pragma GCC unroll 32
   for (int r = 0; r < R; ++r) {
-    for (int j = 0; j < O; ++j) acc[r][j] = _mm512_setzero_ps();
+    for (int j = 0; j < C; ++j) acc[r][j] = _mm512_setzero_ps();
   }
-  for (int s = 0; s < len; s += 16) {
-    const __mmask16 mask = TailMask(len - s);
-    __m512 d[R];
+  for (int s0 = 0; s0 < len; s0 += 128) {
+    __m512 part[R];
     #pragma GCC unroll 32
-    for (int r = 0; r < R; ++r) d[r] = _mm512_maskz_loadu_ps(mask, dy + int64_t{i + r} * batch + s0 + s);
-    #pragma GCC unroll 32
-    for (int j = 0; j < O; ++j) {
-      const __m512 x = _mm512_load_ps(xt + j * block + s);
+    for (int r = 0; r < R; ++r) part[r] = _mm512_setzero_ps();
+    const int end = std::min(len, s0 + 128);
+    const auto step = [&](int s, __mmask16 mask) __attribute__((always_inline)) {
+      __m512 d[R];
       #pragma GCC unroll 32
-      for (int r = 0; r < R; ++r) acc[r][j] = _mm512_fmadd_ps(d[r], x, acc[r][j]);
+      for (int r = 0; r < R; ++r) {
+        d[r] = _mm512_maskz_loadu_ps(mask, dy + r * ldy + s);
+        if constexpr (kBias) part[r] = _mm512_add_ps(part[r], d[r]);
+      }
+      #pragma GCC unroll 32
+      for (int j = 0; j < C; ++j) {
+        const __m512 xv = _mm512_maskz_loadu_ps(mask, xt + (J + j) * kDwStride + s);
+        #pragma GCC unroll 32
+        for (int r = 0; r < R; ++r) acc[r][j] = _mm512_fmadd_ps(d[r], xv, acc[r][j]);
+      }
+    };
+    int s = s0;
+    for (; s + 16 <= end; s += 16) step(s, static_cast<__mmask16>(0xFFFF));
+    if (s < end) step(s, TailMask(end - s));
+    if constexpr (kBias) {
+      #pragma GCC unroll 32
+      for (int r = 0; r < R; ++r) {
+        _mm512_store_pd(bias + 8 * r,
+                        _mm512_add_pd(_mm512_load_pd(bias + 8 * r), WidenedHalves(part[r])));
+      }
     }
   }
-  const __m512 zero = _mm512_setzero_ps();
+  if constexpr (R == 4 && J > 0) {
+    // Four rows share a tree per 4 columns: lanes 4r .. 4r + 3 hold row r's sums.
+    #pragma GCC unroll 4
+    for (int j0 = 0; j0 < C; j0 += 4) {
+      __m512 v[16];
+      #pragma GCC unroll 16
+      for (int e = 0; e < 16; ++e) {
+        v[e] = j0 + e % 4 < C ? acc[e / 4][j0 + e % 4] : _mm512_setzero_ps();
+      }
+      const __m512 sums = LaneSums16(v);
+      const __mmask16 cols = TailMask(std::min(4, C - j0));
+      #pragma GCC unroll 4
+      for (int r = 0; r < 4; ++r) {
+        _mm512_mask_storeu_ps(stage + r * O + J + j0 - 4 * r,
+                              static_cast<__mmask16>(cols << (4 * r)), sums);
+      }
+    }
+    return;
+  }
   #pragma GCC unroll 32
   for (int r = 0; r < R; ++r) {
-    float* row = dw + int64_t{i + r} * O;
-    #pragma GCC unroll 32
-    for (int j = 0; j < O; j += 4) {
-      AddLaneSums4(row + j, std::min(4, O - j), acc[r][j], j + 1 < O ? acc[r][j + 1] : zero,
-                   j + 2 < O ? acc[r][j + 2] : zero, j + 3 < O ? acc[r][j + 3] : zero);
+    __m512 v[16];
+    #pragma GCC unroll 16
+    for (int j = 0; j < 16; ++j) v[j] = j < C ? acc[r][j] : _mm512_setzero_ps();
+    if constexpr (J == 0) {
+      _mm512_storeu_ps(stage + r * O, LaneSums16(v));
+    } else {
+      _mm512_mask_storeu_ps(stage + r * O + J, TailMask(C), LaneSums16(v));
     }
   }
 }
 
-// dw[i, j] += sum_s dy[i, s] obs[s, j], in blocks of 512 samples transposed on the stack; two
-// rows at a time while 2 x O accumulators fit the 32 registers.
-template <int O>
-void ProjectSmallBackward(float* dw, const float* dy, const float* obs, int m, int batch) {
-  constexpr int kBlock = 512, kStride = kBlock + 16, kRows = O <= 14 ? 2 : 1;
-  alignas(64) float xt[O * kStride];  // rows apart from 2 KB multiples (L1 sets)
-  for (int s0 = 0; s0 < batch; s0 += kBlock) {
-    const int len = std::min(kBlock, batch - s0), padded = (len + 15) & ~15;
-    TransposeBlock<O>(xt, kStride, obs, s0, len, padded);
-    int i = 0;
-    for (; i + kRows <= m; i += kRows) {
-      ProjectSmallBackwardRows<O, kRows>(dw, dy, xt, kStride, i, batch, s0, len);
+// dw[rows x O] += dy xt^T over samples [0, len) (dy rows ldy apart), bias[r] += the row sums of
+// dy with kBias (8 double lanes per row, bias[8r .. 8r + 8)). 16 rows at a time go through a
+// stage buffer, so that dw is read and written in whole vectors (masked read-modify-writes of
+// overlapping rows stall on store forwarding). O <= 14: two rows at a time, all columns.
+// O > 14: columns [0, 12) two rows at a time, then the rest four rows (or two) at a time, so
+// that every tile keeps at least as many FMAs as loads and fits the 32 registers.
+template <int O, bool kBias>
+void SmallDwBlock(float* dw, double* bias, const float* dy, int64_t ldy, const float* xt,
+                  int rows, int len) {
+  alignas(64) float stage[16 * O + 16];
+  for (int g0 = 0; g0 < rows; g0 += 16) {
+    const int g = std::min(16, rows - g0);
+    const auto at = [&](int r) { return dy + (g0 + r) * ldy; };
+    int r = 0;
+    if constexpr (O <= 14) {
+      for (; r + 2 <= g; r += 2) {
+        SmallDwTile<O, 0, O, 2, kBias>(stage + r * O, bias + 8 * (g0 + r), at(r), ldy, xt, len);
+      }
+      for (; r < g; ++r) {
+        SmallDwTile<O, 0, O, 1, kBias>(stage + r * O, bias + 8 * (g0 + r), at(r), ldy, xt, len);
+      }
+    } else {
+      constexpr int kRest = O - 12, kRestRows = kRest <= 6 ? 4 : 2;
+      for (; r + kRestRows <= g; r += kRestRows) {
+        for (int q = r; q < r + kRestRows; q += 2) {
+          SmallDwTile<O, 0, 12, 2, kBias>(stage + q * O, bias + 8 * (g0 + q), at(q), ldy, xt, len);
+        }
+        SmallDwTile<O, 12, kRest, kRestRows, false>(stage + r * O, nullptr, at(r), ldy, xt, len);
+      }
+      for (; r < g; ++r) {
+        SmallDwTile<O, 0, 12, 1, kBias>(stage + r * O, bias + 8 * (g0 + r), at(r), ldy, xt, len);
+        SmallDwTile<O, 12, kRest, 1, false>(stage + r * O, nullptr, at(r), ldy, xt, len);
+      }
     }
-    for (; i < m; ++i) ProjectSmallBackwardRows<O, 1>(dw, dy, xt, kStride, i, batch, s0, len);
+    float* out = dw + int64_t{g0} * O;
+    const int count = g * O;
+    for (int e = 0; e < count; e += 16) {
+      const __mmask16 mask = TailMask(count - e);
+      _mm512_mask_storeu_ps(out + e, mask,
+                            _mm512_add_ps(_mm512_maskz_loadu_ps(mask, out + e),
+                                          _mm512_load_ps(stage + e)));
+    }
+  }
+}
+
+// dw[M x O] += dy x^T and db[M] += row sums of dy (db may be null), for K = O <= kSmallObs
+// inputs: x is either feature-major [O x B] (a dense layer's input) or, with `batch_major`,
+// observations [B x O]; either is staged kDwBlock samples at a time. Rows go 512 at a time, so
+// that their bias lane sums stay in double (on the stack) across the sample blocks.
+template <int O>
+void SmallDw(float* dw, float* db, const float* dy, const float* x, int m, int batch,
+             bool batch_major) {
+  constexpr int kChunk = 512;
+  alignas(64) float xt[O * kDwStride];
+  alignas(64) double bias[8 * kChunk];
+  for (int c0 = 0; c0 < m; c0 += kChunk) {
+    const int rows = std::min(kChunk, m - c0);
+    std::fill_n(bias, 8 * rows, 0.0);
+    for (int s0 = 0; s0 < batch; s0 += kDwBlock) {
+      const int len = std::min(kDwBlock, batch - s0);
+      if (batch_major) {
+        TransposeBlock<O>(xt, kDwStride, x, s0, len, len);
+      } else {
+        for (int j = 0; j < O; ++j) std::copy_n(x + int64_t{j} * batch + s0, len, xt + j * kDwStride);
+      }
+      const float* dyb = dy + int64_t{c0} * batch + s0;
+      if (db != nullptr) {
+        SmallDwBlock<O, true>(dw + int64_t{c0} * O, bias, dyb, batch, xt, rows, len);
+      } else {
+        SmallDwBlock<O, false>(dw + int64_t{c0} * O, bias, dyb, batch, xt, rows, len);
+      }
+    }
+    if (db != nullptr) {
+      for (int r = 0; r < rows; ++r) {
+        const double* l = bias + 8 * r;
+        db[c0 + r] += static_cast<float>(((l[0] + l[1]) + (l[2] + l[3])) + ((l[4] + l[5]) + (l[6] + l[7])));
+      }
+    }
   }
 }
 
 using SmallForward = void (*)(float*, const float*, const float*, const float*, int, int);
-using SmallBackward = void (*)(float*, const float*, const float*, int, int);
+using SmallBackward = void (*)(float*, float*, const float*, const float*, int, int, bool);
 
 template <size_t... I>
 constexpr std::array<SmallForward, sizeof...(I)> ForwardTable(std::index_sequence<I...>) {
@@ -215,7 +371,7 @@ constexpr std::array<SmallForward, sizeof...(I)> ForwardTable(std::index_sequenc
 }
 template <size_t... I>
 constexpr std::array<SmallBackward, sizeof...(I)> BackwardTable(std::index_sequence<I...>) {
-  return {&ProjectSmallBackward<static_cast<int>(I) + 1>...};
+  return {&SmallDw<static_cast<int>(I) + 1>...};
 }
 // Entry o - 1 is the kernel for O = o.
 constexpr auto kSmallForward = ForwardTable(std::make_index_sequence<kSmallObs>());
@@ -268,9 +424,18 @@ void DenseForward(float* y, const float* w, const float* b, const float* x, int 
 
 void DenseBackward(float* dx, float* dw, float* db, const float* dy, const float* w,
                    const float* x, int n, int k, int batch, bool accumulate_dx) {
-  // dw += dy x^T
+  // dw += dy x^T, db += row sums of dy
+#if defined(__AVX512F__)
+  if (k >= 1 && k <= kSmallObs && batch >= kSmallMinBatch) {
+    kSmallBackward[k - 1](dw, db, dy, x, n, batch, /*batch_major=*/false);
+  } else {
+    Gemm(Trans::kNo, Trans::kYes, n, k, batch, 1.0f, dy, batch, x, batch, 1.0f, dw, k);
+    if (db != nullptr) AddRowSums(db, dy, n, batch);
+  }
+#else
   Gemm(Trans::kNo, Trans::kYes, n, k, batch, 1.0f, dy, batch, x, batch, 1.0f, dw, k);
   if (db != nullptr) AddRowSums(db, dy, n, batch);
+#endif
   // dx = w^T dy
   if (dx != nullptr) {
     Gemm(Trans::kYes, Trans::kNo, k, batch, n, 1.0f, w, k, dy, batch, accumulate_dx ? 1.0f : 0.0f,
@@ -297,16 +462,14 @@ void StateProjectionForward(float* y, const float* w, const float* b, const floa
 
 void StateProjectionBackward(float* dw, float* db, const float* dy, const float* obs, int m,
                              int o, int batch) {
-  // dw += dy obs
+  // dw += dy obs, db += row sums of dy
 #if defined(__AVX512F__)
   if (o >= 1 && o <= kSmallObs && batch >= kSmallMinBatch) {
-    kSmallBackward[o - 1](dw, dy, obs, m, batch);
-  } else {
-    Gemm(Trans::kNo, Trans::kNo, m, o, batch, 1.0f, dy, batch, obs, o, 1.0f, dw, o);
+    kSmallBackward[o - 1](dw, db, dy, obs, m, batch, /*batch_major=*/true);
+    return;
   }
-#else
-  Gemm(Trans::kNo, Trans::kNo, m, o, batch, 1.0f, dy, batch, obs, o, 1.0f, dw, o);
 #endif
+  Gemm(Trans::kNo, Trans::kNo, m, o, batch, 1.0f, dy, batch, obs, o, 1.0f, dw, o);
   if (db != nullptr) AddRowSums(db, dy, m, batch);
 }
 

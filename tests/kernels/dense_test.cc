@@ -167,5 +167,34 @@ TEST(AddRowSums, KeepsRelativeAccuracyAtBatch4096) {
   }
 }
 
+// The weight-gradient kernels for K <= 24 inputs sum the bias gradient themselves (in float over
+// 128 samples, in double beyond): the same accuracy through both entry points, and dw too.
+TEST(SmallInputBackward, KeepsRelativeAccuracyAtBatch4096) {
+  const int batch = 4096, n = 19;
+  for (const int k : {3, 11, 17, 24}) {
+    const auto dy = RandomFloats(int64_t{n} * batch, 3, 100.0f, 100.01f);
+    const auto x = RandomFloats(int64_t{k} * batch, 4, 1.0f, 1.01f);
+    std::vector<float> obs(x.size());
+    for (int s = 0; s < batch; ++s) {
+      for (int j = 0; j < k; ++j) obs[s * k + j] = x[j * batch + s];
+    }
+    std::vector<float> dw(n * k, 0.0f), db(n, 0.0f), dw_obs(n * k, 0.0f), db_obs(n, 0.0f);
+    DenseBackward(nullptr, dw.data(), db.data(), dy.data(), nullptr, x.data(), n, k, batch);
+    StateProjectionBackward(dw_obs.data(), db_obs.data(), dy.data(), obs.data(), n, k, batch);
+    for (int i = 0; i < n; ++i) {
+      double exact = 0.0;
+      for (int s = 0; s < batch; ++s) exact += dy[i * batch + s];
+      EXPECT_NEAR(db[i], exact, 1e-6 * exact) << "k " << k << " row " << i;
+      EXPECT_NEAR(db_obs[i], exact, 1e-6 * exact) << "k " << k << " row " << i;
+      for (int j = 0; j < k; ++j) {
+        double dot = 0.0;
+        for (int s = 0; s < batch; ++s) dot += double{dy[i * batch + s]} * x[j * batch + s];
+        EXPECT_NEAR(dw[i * k + j], dot, 1e-5 * dot) << "k " << k << " row " << i << " col " << j;
+        EXPECT_NEAR(dw_obs[i * k + j], dot, 1e-5 * dot) << "k " << k << " row " << i;
+      }
+    }
+  }
+}
+
 }  // namespace
 }  // namespace bsac::kernels
