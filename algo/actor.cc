@@ -1,6 +1,8 @@
 #include "algo/actor.h"
 
 #include <algorithm>
+#include <array>
+#include <atomic>
 #include <cmath>
 #include <stdexcept>
 
@@ -138,7 +140,7 @@ void DagActor::Initialize(kernels::ParamArena& arena, uint64_t seed) const {
   }
 }
 
-void DagActor::PrepareWorkspace(Workspace& ws, int batch) const {
+void DagActor::PrepareWorkspace(Workspace& ws, int batch, int tasks) const {
   const size_t b = static_cast<size_t>(batch), mh = size_t(spec_.num_nodes()) * config_.hidden,
                a = static_cast<size_t>(spec_.action_size());
   ws.batch = batch;
@@ -146,7 +148,8 @@ void DagActor::PrepareWorkspace(Workspace& ws, int batch) const {
   for (auto* v : {&ws.head, &ws.dhead}) v->assign(2 * a * b, 0.0f);
   for (auto* v : {&ws.pre_tanh, &ws.seg_action, &ws.action, &ws.dseg_action}) v->assign(a * b, 0.0f);
   ws.node_log_prob.assign(size_t(spec_.num_nodes()) * b, 0.0f);
-  for (auto* v : {&ws.parent_in, &ws.dparent_in}) v->assign(std::max<size_t>(1, max_parent_) * b, 0.0f);
+  ws.parent_in.assign(std::max<size_t>(1, max_parent_) * b * std::max(1, tasks), 0.0f);
+  ws.dparent_in.assign(std::max<size_t>(1, max_parent_) * b, 0.0f);
 }
 
 void DagActor::SegmentsToJoint(float* joint, const float* seg, int batch) const {
@@ -158,45 +161,144 @@ void DagActor::SegmentsToJoint(float* joint, const float* seg, int batch) const 
   }
 }
 
+void DagActor::ForwardNode(const float* params, int k, const float* noise, float* parent_in,
+                           Workspace& ws) const {
+  const int b = ws.batch, h = config_.hidden, i = order_[k];
+  const int64_t hb = int64_t{h} * b, begin = k * hb;
+  const Node& n = nodes_[i];
+  if (n.parent_size > 0) {
+    for (int r = 0; r < n.parent_size; ++r) {
+      std::copy_n(ws.seg_action.data() + n.parent_rows[r] * b, b, parent_in + r * b);
+    }
+    // Z0_n += W_parents,n * (parent actions)
+    kernels::DenseForward(ws.z0.data() + begin, params + n.w_parent, nullptr, parent_in, h,
+                          n.parent_size, b, /*accumulate=*/true);
+  }
+  kernels::ReluForward(ws.h0.data() + begin, ws.z0.data() + begin, hb);
+  kernels::DenseForward(ws.z1.data() + begin, params + n.w1, params + n.b1, ws.h0.data() + begin,
+                        h, h, b);
+  kernels::ReluForward(ws.h1.data() + begin, ws.z1.data() + begin, hb);
+  float* mean = ws.head.data() + 2 * n.seg_row * b;
+  kernels::DenseForward(mean, params + n.w_head, params + n.b_head, ws.h1.data() + begin,
+                        2 * n.actions, h, b);
+  float* log_prob = ws.node_log_prob.data() + k * b;
+  kernels::TanhGaussianForward(ws.seg_action.data() + n.seg_row * b,
+                               ws.pre_tanh.data() + n.seg_row * b, log_prob, mean,
+                               mean + n.actions * b,
+                               noise == nullptr ? nullptr : noise + n.seg_row * b, n.actions, b,
+                               config_.log_std);
+  // log p of the env action center + scale * a: minus log|scale| per dimension.
+  for (int s = 0; s < b; ++s) log_prob[s] -= seg_log_scale_[i];
+}
+
+// (The nodes of a depth are contiguous in the arena -- Bind checks it -- so one node at a time
+// is the grouped layer's own loop.)
 void DagActor::Forward(const float* params, const float* obs, const float* noise,
                        Workspace& ws) const {
   const int b = ws.batch, h = config_.hidden, m = spec_.num_nodes();
-  const int64_t hb = int64_t{h} * b;
   kernels::StateProjectionForward(ws.z0.data(), params + w_state_, params + b_state_, obs, m * h,
                                   obs_size_, b);
-  for (const Depth& d : depths_) {
-    for (int k = d.first; k < d.first + d.count; ++k) {
-      const Node& n = nodes_[order_[k]];
-      if (n.parent_size == 0) continue;
-      for (int r = 0; r < n.parent_size; ++r) {
-        std::copy_n(ws.seg_action.data() + n.parent_rows[r] * b, b, ws.parent_in.data() + r * b);
-      }
-      // Z0_n += W_parents,n * (parent actions)
-      kernels::DenseForward(ws.z0.data() + k * hb, params + n.w_parent, nullptr,
-                            ws.parent_in.data(), h, n.parent_size, b, /*accumulate=*/true);
+  for (int k = 0; k < m; ++k) ForwardNode(params, k, noise, ws.parent_in.data(), ws);
+  SegmentsToJoint(ws.action.data(), ws.seg_action.data(), b);
+}
+
+double DagActor::NodeWeights(int k) const {
+  const Node& n = nodes_[order_[k]];
+  const double h = config_.hidden;
+  return h * (n.parent_size + h + 1) + 2.0 * n.actions * (h + 1);
+}
+
+DagActor::SplitPlan DagActor::PlanSplit(int tasks) const {
+  const int h = config_.hidden;
+  SplitPlan plan;
+  plan.tasks = std::max(1, tasks);
+  plan.rows.assign(plan.tasks, {});
+  plan.nodes.assign(depths_.size(), std::vector<std::vector<int>>(plan.tasks));
+  std::vector<double> load(plan.tasks, 0.0);
+  // Longest first onto the least loaded task.
+  const auto assign = [&](size_t phase, double extra_per_node) {
+    const Depth& d = depths_[phase];
+    std::vector<int> ks(d.count);
+    for (int j = 0; j < d.count; ++j) ks[j] = d.first + j;
+    std::stable_sort(ks.begin(), ks.end(),
+                     [&](int x, int y) { return NodeWeights(x) > NodeWeights(y); });
+    for (int k : ks) {
+      const int t = static_cast<int>(std::min_element(load.begin(), load.end()) - load.begin());
+      load[t] += NodeWeights(k) + extra_per_node;
+      plan.nodes[phase][t].push_back(k);
+      if (phase == 0) plan.rows[t].push_back({k * h, (k + 1) * h});
     }
-    const int64_t begin = d.first * hb, size = d.count * hb;
-    kernels::ReluForward(ws.h0.data() + begin, ws.z0.data() + begin, size);
-    const Node& first = nodes_[order_[d.first]];
-    kernels::DenseForwardGrouped(ws.z1.data() + begin, params + first.w1, params + first.b1,
-                                 ws.h0.data() + begin, d.count, h, h, b);
-    kernels::ReluForward(ws.h1.data() + begin, ws.z1.data() + begin, size);
-    for (int k = d.first; k < d.first + d.count; ++k) {
-      const int i = order_[k];
-      const Node& n = nodes_[i];
-      float* mean = ws.head.data() + 2 * n.seg_row * b;
-      kernels::DenseForward(mean, params + n.w_head, params + n.b_head, ws.h1.data() + k * hb,
-                            2 * n.actions, h, b);
-      float* log_prob = ws.node_log_prob.data() + k * b;
-      kernels::TanhGaussianForward(ws.seg_action.data() + n.seg_row * b,
-                                   ws.pre_tanh.data() + n.seg_row * b, log_prob, mean,
-                                   mean + n.actions * b,
-                                   noise == nullptr ? nullptr : noise + n.seg_row * b, n.actions,
-                                   b, config_.log_std);
-      // log p of the env action center + scale * a: minus log|scale| per dimension.
-      for (int s = 0; s < b; ++s) log_prob[s] -= seg_log_scale_[i];
-    }
+  };
+  if (depths_.empty()) return plan;
+  // Phase 0: depth-0 nodes with their own projection rows, then the other rows (those of the
+  // deeper nodes, contiguous after them) poured onto the lightest tasks in 16-row blocks.
+  assign(0, static_cast<double>(h) * obs_size_);
+  const int first_row = depths_[0].count * h, total_rows = spec_.num_nodes() * h;
+  for (int r = first_row; r < total_rows; r += 16) {
+    const int t = static_cast<int>(std::min_element(load.begin(), load.end()) - load.begin());
+    load[t] += 16.0 * obs_size_;
+    auto& rows = plan.rows[t];
+    if (!rows.empty() && rows.back().second == r) rows.back().second = r + 16;
+    else rows.push_back({r, r + 16});
   }
+  for (size_t phase = 1; phase < depths_.size(); ++phase) {
+    std::fill(load.begin(), load.end(), 0.0);
+    assign(phase, 0.0);
+  }
+  return plan;
+}
+
+void DagActor::ForwardSplit(const float* params, const float* obs, const float* noise,
+                            Workspace& ws, const SplitPlan& plan, const TaskRunner& run) const {
+  const int b = ws.batch, tasks = plan.tasks;
+  const size_t stride = std::max<size_t>(1, max_parent_) * b, phases = plan.nodes.size();
+  if (ws.parent_in.size() < stride * tasks) {
+    throw std::logic_error("DagActor::ForwardSplit: workspace prepared for fewer tasks");
+  }
+  // One task list per (phase, task): 0 = open, 1 = taken, 2 = done.
+  constexpr size_t kMaxLists = 256;
+  if (phases * tasks > kMaxLists) {
+    Forward(params, obs, noise, ws);
+    return;
+  }
+  std::array<std::atomic<int>, kMaxLists> state;
+  for (size_t i = 0; i < phases * tasks; ++i) state[i].store(0, std::memory_order_relaxed);
+  const auto run_list = [&](size_t phase, int t) {
+    if (phase == 0) {
+      for (const auto& [r0, r1] : plan.rows[t]) {
+        kernels::StateProjectionForward(ws.z0.data() + int64_t{r0} * b,
+                                        params + w_state_ + int64_t{r0} * obs_size_,
+                                        params + b_state_ + r0, obs, r1 - r0, obs_size_, b);
+      }
+    }
+    for (int k : plan.nodes[phase][t]) {
+      ForwardNode(params, k, noise, ws.parent_in.data() + t * stride, ws);
+    }
+  };
+  // All phases in one parallel region (a region per phase cost ~10 us: the worker came back
+  // late). Each task runs its own list of a phase, then any list nobody has taken (a task that
+  // has not started yet), then waits for the lists still running; so a missing worker degrades
+  // to the serial order instead of blocking. Which thread runs a list never changes its result.
+  run(tasks, [&](int self) {
+    for (size_t phase = 0; phase < phases; ++phase) {
+      std::atomic<int>* lists = state.data() + phase * tasks;
+      for (int i = 0; i < tasks; ++i) {
+        const int t = (self + i) % tasks;
+        int open = 0;
+        if (lists[t].compare_exchange_strong(open, 1, std::memory_order_acquire)) {
+          run_list(phase, t);
+          lists[t].store(2, std::memory_order_release);
+        }
+      }
+      for (int t = 0; t < tasks; ++t) {
+        while (lists[t].load(std::memory_order_acquire) != 2) {
+#if defined(__x86_64__)
+          __builtin_ia32_pause();
+#endif
+        }
+      }
+    }
+  });
   SegmentsToJoint(ws.action.data(), ws.seg_action.data(), b);
 }
 

@@ -12,7 +12,9 @@
 // seg_row(n). Layout is feature-major as in kernels/dense.h.
 #pragma once
 
+#include <functional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "algo/bsn.h"
@@ -55,12 +57,34 @@ class DagActor {
   // PyTorch's nn.Linear initialisation, U(-1/sqrt(fan_in), 1/sqrt(fan_in)), from (seed, tensor).
   void Initialize(kernels::ParamArena& arena, uint64_t seed) const;
 
-  void PrepareWorkspace(Workspace& ws, int batch) const;
+  // `tasks`: how many ForwardSplit tasks may share the workspace (each has its own parents'
+  // input buffer).
+  void PrepareWorkspace(Workspace& ws, int batch, int tasks = 1) const;
 
   // Samples actions for obs[B x O] (batch-major) with noise[A x B] in node-segment layout, or
   // the deterministic action tanh(mean) when noise is null. Leaves ws.action, per-node log-probs
   // (log-Jacobian of the action scale included) and all intermediates in `ws`.
   void Forward(const float* params, const float* obs, const float* noise, Workspace& ws) const;
+
+  // A split of one forward into `tasks` concurrent tasks per phase: phase 0 runs the state
+  // projection (rows in multiples of 16) and the depth-0 nodes, each node on the task that
+  // computes its projection rows; phase d runs the nodes of depth d. Tasks are balanced by the
+  // bytes of weights they read: at batch 1 a forward streams every weight once, from L3 when
+  // they exceed a core's L2 (humanoid-5p: 3.2 MB), and two cores stream twice as fast.
+  struct SplitPlan {
+    int tasks = 1;
+    std::vector<std::vector<std::pair<int, int>>> rows;  // [task]: projection rows [begin, end)
+    std::vector<std::vector<std::vector<int>>> nodes;    // [phase][task]: evaluation positions
+  };
+  SplitPlan PlanSplit(int tasks) const;
+  // Runs fn(t) once for every t in [0, tasks), possibly concurrently, and returns when all are
+  // done.
+  using TaskRunner = std::function<void(int tasks, const std::function<void(int)>& fn)>;
+  // Forward with the work of each phase spread over plan.tasks tasks by `run`; the workspace
+  // must be prepared for that many tasks. The result equals Forward's bit for bit: every output
+  // row is computed by the same kernel call on the same inputs, only by another thread.
+  void ForwardSplit(const float* params, const float* obs, const float* noise, Workspace& ws,
+                    const SplitPlan& plan, const TaskRunner& run) const;
 
   // Accumulates parameter gradients into grads (same layout as params) from
   // d_action[A x B] (joint, env order; may be null) and d_log_prob[m x B] (evaluation order;
@@ -91,6 +115,13 @@ class DagActor {
     // Offsets into the arena (floats).
     int64_t w_parent = -1, w1 = 0, b1 = 0, w_head = 0, b_head = 0;
   };
+  // Everything of the node at evaluation position k after its state projection: parents' part
+  // of the first layer, hidden layers, head, tanh-Gaussian. parent_in: [max P x B] scratch.
+  void ForwardNode(const float* params, int k, const float* noise, float* parent_in,
+                   Workspace& ws) const;
+  // Floats of weights ForwardNode(k) reads.
+  double NodeWeights(int k) const;
+
   struct Depth {
     int first = 0, count = 0;  // evaluation positions [first, first + count)
   };

@@ -407,11 +407,25 @@ void BsacLearner::Act(const float* obs, int count, bool deterministic, uint64_t 
                       float* action) {
   const int a = actor_.action_size();
   if (act_ws_.batch != count) {
-    actor_.PrepareWorkspace(act_ws_, count);
+    const int threads = arena_->arena.max_concurrency();
+    act_plan_ = actor_.PlanSplit(
+        count == 1 && threads > 1 && actor_params_.size() >= kSplitActWeights ? threads : 1);
+    actor_.PrepareWorkspace(act_ws_, count, act_plan_.tasks);
     act_noise_.assign(size_t(a) * count, 0.0f);
   }
   if (!deterministic) kernels::FillNormal(act_noise_.data(), int64_t{a} * count, config_.seed, stream);
-  actor_.Forward(actor_params_.data(), obs, deterministic ? nullptr : act_noise_.data(), act_ws_);
+  const float* noise = deterministic ? nullptr : act_noise_.data();
+  if (act_plan_.tasks > 1) {
+    actor_.ForwardSplit(actor_params_.data(), obs, noise, act_ws_, act_plan_,
+                        [this](int tasks, const std::function<void(int)>& fn) {
+                          arena_->arena.execute([&] {
+                            tbb::parallel_for(0, tasks, [&](int t) { fn(t); },
+                                              tbb::static_partitioner());
+                          });
+                        });
+  } else {
+    actor_.Forward(actor_params_.data(), obs, noise, act_ws_);
+  }
   for (int e = 0; e < count; ++e) {
     for (int d = 0; d < a; ++d) action[int64_t{e} * a + d] = act_ws_.action[int64_t{d} * count + e];
   }

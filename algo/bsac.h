@@ -92,7 +92,12 @@ class BsacLearner {
                      const UpdateNoise* noise = nullptr);
 
   // Actions in tanh space, batch-major action[E x A], for obs[E x O]. Stochastic actions draw
-  // their noise from (seed, stream); deterministic ones are tanh(mean).
+  // their noise from (seed, stream); deterministic ones are tanh(mean). For one env (E = 1) with
+  // more than one thread, an actor above kSplitActWeights floats of weights runs its forward
+  // over the arena's threads (DagActor::ForwardSplit): the same actions, bit for bit.
+  static constexpr double kSplitActWeights = 1 << 18;
+  // Tasks of the last Act's forward (1: not split).
+  int ActTasks() const { return act_plan_.tasks; }
   void Act(const float* obs, int count, bool deterministic, uint64_t stream, float* action);
 
   const DagActor& actor() const { return actor_; }
@@ -146,6 +151,7 @@ class BsacLearner {
   std::unique_ptr<Arena> arena_;
   DagActor::Workspace act_ws_;
   std::vector<float> act_noise_;
+  DagActor::SplitPlan act_plan_;  // batch-1 forward over the arena's threads
 };
 
 }  // namespace bsac::algo

@@ -45,9 +45,10 @@ void BM_Update(benchmark::State& state, const std::string& preset, Task task,
   state.SetLabel(preset + " " + task.name + " " + variant + " " + kernels::BlasCoreName());
 }
 
-// The whole actor at batch 1 through BsacLearner::Act (deterministic): acting for one env.
+// The whole actor at batch 1 through BsacLearner::Act (deterministic): acting for one env, on a
+// learner of 1 or 2 threads.
 void BM_Act(benchmark::State& state, const std::string& preset, Task task) {
-  ActProbe probe(preset, task.obs, task.act);
+  ActProbe probe(preset, task.obs, task.act, static_cast<int>(state.range(0)));
   for (int i = 0; i < 20; ++i) probe.Act();
   for (auto _ : state) probe.Act();
   state.SetLabel(preset + " " + task.name);
@@ -79,6 +80,9 @@ void RegisterAll() {
   for (const auto& [preset, task] : rows) {
     benchmark::RegisterBenchmark(("Act/" + preset + "/" + task.name + "/batch:1").c_str(), BM_Act,
                                  preset, task)
+        ->Arg(1)
+        ->Arg(2)
+        ->ArgName("threads")
         ->UseRealTime()
         ->Unit(benchmark::kMicrosecond);
   }

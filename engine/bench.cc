@@ -89,7 +89,7 @@ class Bench {
     Peak(thread_counts);
     Pool();
     Updates(thread_counts);
-    Actor();
+    Actor(thread_counts);
     EndToEnd();
   }
 
@@ -218,15 +218,18 @@ class Bench {
     }
   }
 
-  void Actor() {
+  void Actor(const std::vector<int>& thread_counts) {
     out_ << "\nActor at batch 1 (deterministic action for one env, median)\n";
-    out_ << fmt::format("  {:<12} {:<12} {:>10}\n", "preset", "task", "us/action");
+    out_ << fmt::format("  {:<12} {:<12} {:>7} {:>10}\n", "preset", "task", "threads",
+                        "us/action");
     for (const Net& n : Nets()) {
       const vecenv::TaskSpec spec = vecenv::GetTaskSpec(n.task);
-      probes::ActProbe probe(n.preset, spec.obs_size, spec.action_size);
-      const double us = probe.Microseconds(seconds_ / 2);
-      rows_.push_back({"act", n.task, n.preset, 0, 1, 1, {{"microseconds", us}}});
-      out_ << fmt::format("  {:<12} {:<12} {:>10.1f}\n", n.preset, n.task, us);
+      for (int t : thread_counts) {
+        probes::ActProbe probe(n.preset, spec.obs_size, spec.action_size, t);
+        const double us = probe.Microseconds(seconds_ / 2);
+        rows_.push_back({"act", n.task, n.preset, 0, t, 1, {{"microseconds", us}}});
+        out_ << fmt::format("  {:<12} {:<12} {:>7} {:>10.1f}\n", n.preset, n.task, t, us);
+      }
     }
   }
 

@@ -83,13 +83,13 @@ struct ActProbe::Impl {
   std::vector<float> obs, action;
 };
 
-ActProbe::ActProbe(const std::string& preset, int obs_size, int action_size)
+ActProbe::ActProbe(const std::string& preset, int obs_size, int action_size, int threads)
     : impl_(std::make_unique<Impl>()) {
   algo::BsacConfig config;
   config.seed = 1;
   impl_->learner = std::make_unique<algo::BsacLearner>(
       algo::MakeBsnPreset(preset, action_size), obs_size, std::vector<float>(action_size, 1.0f),
-      config, 1);
+      config, threads);
   impl_->obs.resize(obs_size);
   kernels::FillUniform(impl_->obs.data(), obs_size, -1, 1, 5, 0);
   impl_->action.resize(action_size);

@@ -34,10 +34,11 @@ class UpdateProbe {
   std::unique_ptr<Impl> impl_;
 };
 
-// The whole actor at batch 1 (BsacLearner::Act, deterministic, as when acting for one env).
+// The whole actor at batch 1 (BsacLearner::Act, deterministic, as when acting for one env), on
+// a learner with `threads` threads (large actors split their forward over them).
 class ActProbe {
  public:
-  ActProbe(const std::string& preset, int obs_size, int action_size);
+  ActProbe(const std::string& preset, int obs_size, int action_size, int threads = 1);
   ~ActProbe();
   ActProbe(const ActProbe&) = delete;
   ActProbe& operator=(const ActProbe&) = delete;

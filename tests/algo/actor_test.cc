@@ -2,6 +2,10 @@
 
 #include <gtest/gtest.h>
 
+#include <functional>
+#include <stdexcept>
+#include <thread>
+
 #include "tests/algo/reference_nets.h"
 #include "tests/support/numeric.h"
 
@@ -20,9 +24,10 @@ struct Fixture {
   int batch;
   std::vector<float> obs, noise_seg;    // [B x O], [A x B] segments
   std::vector<double> noise_env;        // [B][A] in env order
-  Fixture(const std::string& preset, int action_size, int obs_size, int batch_size)
+  Fixture(const std::string& preset, int action_size, int obs_size, int batch_size,
+          int hidden = 16)
       : actor(MakeBsnPreset(preset, action_size), obs_size, std::vector<float>(action_size, 1.0f),
-              ActorConfig{16, {}}),
+              ActorConfig{hidden, {}}),
         batch(batch_size) {
     actor.Declare(arena, "actor/");
     arena.Allocate();
@@ -118,8 +123,82 @@ TEST_P(ActorPresets, BackwardMatchesFiniteDifferencesForEveryParameter) {
 INSTANTIATE_TEST_SUITE_P(Presets, ActorPresets,
                          ::testing::Values(std::make_tuple("hopper-3p", 3),
                                            std::make_tuple("walker2d-5p", 6),
+                                           std::make_tuple("humanoid-5p", 17),
                                            std::make_tuple("humanoid-9p", 17),
                                            std::make_tuple("sac", 4)));
+
+// ForwardSplit against Forward, bit for bit, whichever thread runs which list: tasks on their own
+// threads, and tasks run one after the other in reverse order (a worker that starts late finds
+// its lists done by the others).
+TEST_P(ActorPresets, ForwardSplitEqualsForwardBitForBit) {
+  const auto [preset, action_size] = GetParam();
+  for (const int batch : {1, 3}) {
+    Fixture f(preset, action_size, 37, batch, 32);
+    DagActor::Workspace ws;
+    f.actor.PrepareWorkspace(ws, batch);
+    f.actor.Forward(f.arena.data(), f.obs.data(), f.noise_seg.data(), ws);
+    const DagActor::TaskRunner threads = [](int tasks, const std::function<void(int)>& fn) {
+      std::vector<std::thread> pool;
+      for (int t = 0; t < tasks; ++t) pool.emplace_back(fn, t);
+      for (auto& th : pool) th.join();
+    };
+    const DagActor::TaskRunner reversed = [](int tasks, const std::function<void(int)>& fn) {
+      for (int t = tasks - 1; t >= 0; --t) fn(t);
+    };
+    for (const int tasks : {2, 3}) {
+      for (const auto* run : {&threads, &reversed}) {
+        DagActor::Workspace split;
+        f.actor.PrepareWorkspace(split, batch, tasks);
+        f.actor.ForwardSplit(f.arena.data(), f.obs.data(), f.noise_seg.data(), split,
+                             f.actor.PlanSplit(tasks), *run);
+        EXPECT_EQ(split.action, ws.action) << preset << " tasks " << tasks;
+        EXPECT_EQ(split.node_log_prob, ws.node_log_prob) << preset << " tasks " << tasks;
+        EXPECT_EQ(split.h1, ws.h1) << preset << " tasks " << tasks;
+      }
+    }
+    DagActor::Workspace small;
+    f.actor.PrepareWorkspace(small, batch, 1);
+    EXPECT_THROW(f.actor.ForwardSplit(f.arena.data(), f.obs.data(), nullptr, small,
+                                      f.actor.PlanSplit(2), reversed),
+                 std::logic_error);
+  }
+}
+
+// Every projection row in phase 0 exactly once (16-row blocks), every node in its depth's phase
+// exactly once, and the depth-0 nodes with their own projection rows.
+TEST_P(ActorPresets, PlanSplitCoversEveryRowAndNodeOnce) {
+  const auto [preset, action_size] = GetParam();
+  Fixture f(preset, action_size, 37, 1, 32);
+  const int m = f.actor.spec().num_nodes(), h = f.actor.hidden();
+  for (const int tasks : {1, 2, 3, 8}) {
+    const auto plan = f.actor.PlanSplit(tasks);
+    ASSERT_EQ(plan.tasks, tasks);
+    std::vector<int> row_hits(m * h, 0), node_hits(m, 0);
+    for (int t = 0; t < tasks; ++t) {
+      for (const auto& [r0, r1] : plan.rows[t]) {
+        EXPECT_EQ(r0 % 16, 0);
+        EXPECT_EQ(r1 % 16, 0);
+        for (int r = r0; r < r1; ++r) ++row_hits[r];
+      }
+    }
+    EXPECT_EQ(row_hits, std::vector<int>(m * h, 1)) << preset << " tasks " << tasks;
+    for (size_t phase = 0; phase < plan.nodes.size(); ++phase) {
+      for (int t = 0; t < tasks; ++t) {
+        for (int k : plan.nodes[phase][t]) {
+          ++node_hits[k];
+          const int node = f.actor.spec().order()[k];
+          EXPECT_EQ(f.actor.spec().depth(node), static_cast<int>(phase));
+          if (phase == 0) {
+            bool own_rows = false;
+            for (const auto& [r0, r1] : plan.rows[t]) own_rows |= r0 <= k * h && (k + 1) * h <= r1;
+            EXPECT_TRUE(own_rows) << preset << ": node " << k << " without its projection rows";
+          }
+        }
+      }
+    }
+    EXPECT_EQ(node_hits, std::vector<int>(m, 1)) << preset << " tasks " << tasks;
+  }
+}
 
 TEST(DagActor, DeterministicActionIsTanhOfMean) {
   Fixture f("walker2d-5p", 6, 5, 4);

@@ -279,6 +279,28 @@ TEST(BsacLearner, PerNodeTemperaturesMoveIndependently) {
   for (double e : stats.entropy) EXPECT_TRUE(std::isfinite(e));
 }
 
+// One env with two threads: a large actor splits its forward over them (ActTasks), and the
+// actions are those of one thread, bit for bit, stochastic or not.
+TEST(BsacLearner, ActOnTwoThreadsEqualsOneThread) {
+  BsacConfig config;
+  config.seed = 3;
+  const auto obs = RandomFloats(376, 1);
+  std::vector<std::vector<float>> actions;
+  for (const int threads : {1, 2}) {
+    BsacLearner learner(MakeBsnPreset("humanoid-5p", 17), 376, std::vector<float>(17, 1.0f),
+                        config, threads);
+    std::vector<float> a(17), b(17);
+    for (int i = 0; i < 3; ++i) learner.Act(obs.data(), 1, true, 0, a.data());
+    learner.Act(obs.data(), 1, false, 5, b.data());
+    EXPECT_EQ(learner.ActTasks(), threads);
+    a.insert(a.end(), b.begin(), b.end());
+    actions.push_back(a);
+  }
+  EXPECT_EQ(actions[0], actions[1]);
+  EXPECT_NE(std::vector<float>(actions[0].begin(), actions[0].begin() + 17),
+            std::vector<float>(actions[0].begin() + 17, actions[0].end()));
+}
+
 TEST(BsacLearner, ActIsDeterministicWithoutNoise) {
   BsacConfig config;
   config.hidden = 16;
