@@ -89,7 +89,10 @@ BsacLearner::BsacLearner(BsnSpec spec, int obs_size, std::vector<float> action_s
       critic_(obs_size, actor_.action_size(), config.hidden),
       value_(obs_size, 0, config.hidden, 1),
       arena_(std::make_unique<Arena>(std::max(1, threads))) {
-  if (config_.shard_size <= 0) throw std::invalid_argument("shard size must be positive");
+  if (config_.shard_size < 0) {
+    throw std::invalid_argument("shard size must be positive (or 0 for the default), got " +
+                                std::to_string(config_.shard_size));
+  }
   actor_.Declare(actor_params_, "actor/");
   actor_params_.Allocate();
   actor_.Bind(actor_params_, "actor/");
@@ -149,13 +152,18 @@ std::vector<float> BsacLearner::EntropyWeights() const {
   return c;
 }
 
+int BsacLearner::AutoShardSize(int batch) {
+  return std::max(128, (batch / 4 + 15) / 16 * 16);
+}
+
 void BsacLearner::RunShards(int batch, const std::function<void(Shard&, int, int)>& fn) {
-  const int count = (batch + config_.shard_size - 1) / config_.shard_size;
+  const int shard = ShardSize(batch);
+  const int count = (batch + shard - 1) / shard;
   while (static_cast<int>(shards_.size()) < count) shards_.push_back(std::make_unique<Shard>());
   const int a = actor_.action_size(), m = actor_.spec().num_nodes();
   for (int i = 0; i < count; ++i) {
     Shard& sh = *shards_[i];
-    const int size = std::min(config_.shard_size, batch - i * config_.shard_size);
+    const int size = std::min(shard, batch - i * shard);
     if (sh.actor_ws.batch != size) {
       actor_.PrepareWorkspace(sh.actor_ws, size);
       actor_.PrepareWorkspace(sh.next_ws, size);
@@ -182,8 +190,7 @@ void BsacLearner::RunShards(int batch, const std::function<void(Shard&, int, int
         tbb::blocked_range<int>(0, count, 1),
         [&](const tbb::blocked_range<int>& r) {
           for (int i = r.begin(); i != r.end(); ++i) {
-            fn(*shards_[i], i * config_.shard_size,
-               std::min(config_.shard_size, batch - i * config_.shard_size));
+            fn(*shards_[i], i * shard, std::min(shard, batch - i * shard));
           }
         },
         tbb::static_partitioner());
@@ -233,7 +240,7 @@ void BsacLearner::UpdateCritic(const ReplayBatch& batch, uint64_t update_index,
                                UpdateStats& stats) {
   const int bsz = batch.batch, a = actor_.action_size(), m = actor_.spec().num_nodes();
   const int o = actor_.obs_size();
-  const int shards = (bsz + config_.shard_size - 1) / config_.shard_size;
+  const int shards = (bsz + ShardSize(bsz) - 1) / ShardSize(bsz);
   const float gamma = static_cast<float>(config_.gamma), inv_b = 1.0f / bsz;
   const float scale = static_cast<float>(config_.reward_scale);
   const bool v_net = config_.variant == Variant::kValueNetwork;
@@ -319,7 +326,7 @@ UpdateStats BsacLearner::Update(const ReplayBatch& batch, uint64_t update_index,
                                 const UpdateNoise* noise) {
   const int bsz = batch.batch, a = actor_.action_size(), m = actor_.spec().num_nodes();
   const int o = actor_.obs_size();
-  const int shards = (bsz + config_.shard_size - 1) / config_.shard_size;
+  const int shards = (bsz + ShardSize(bsz) - 1) / ShardSize(bsz);
   const float inv_b = 1.0f / bsz;
   const std::vector<float> c = EntropyWeights();
   const uint64_t seed = config_.seed;

@@ -55,7 +55,8 @@ struct BsacConfig {
   double reward_scale = 1.0;       // rewards are multiplied by this in the critic target
   bool auto_alpha = true;
   double initial_alpha = 1.0;
-  int shard_size = 128;            // samples per shard; fixed, whatever the thread count
+  // Samples per shard; fixed, whatever the thread count. 0: AutoShardSize(batch).
+  int shard_size = 0;
   kernels::LogStdBounds log_std{};
   uint64_t seed = 0;
 };
@@ -96,6 +97,13 @@ class BsacLearner {
   // more than one thread, an actor above kSplitActWeights floats of weights runs its forward
   // over the arena's threads (DagActor::ForwardSplit): the same actions, bit for bit.
   static constexpr double kSplitActWeights = 1 << 18;
+  // The default shard size: 128 samples up to batch 512, a quarter of the batch (in multiples of
+  // 16) above: bigger products run closer to SGEMM's peak (batch 1024 on 2 threads: shards of
+  // 256 gave 8-18% more updates/s than 128), and four shards still feed 2-4 threads.
+  static int AutoShardSize(int batch);
+  int ShardSize(int batch) const {
+    return config_.shard_size > 0 ? config_.shard_size : AutoShardSize(batch);
+  }
   // Tasks of the last Act's forward (1: not split).
   int ActTasks() const { return act_plan_.tasks; }
   void Act(const float* obs, int count, bool deterministic, uint64_t stream, float* action);

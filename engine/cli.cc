@@ -83,7 +83,8 @@ struct TrainFlags {
     Add(app, "--auto-alpha", &RunConfig::auto_alpha, "tune the temperature (v-network's default: false)");
     Add(app, "--alpha", &RunConfig::initial_alpha, "initial (or fixed) temperature");
     Add(app, "--max-grad-norm", &RunConfig::max_grad_norm, "gradient-norm clipping, 0: off");
-    Add(app, "--shard-size", &RunConfig::shard_size, "samples per update shard (fixed across thread counts)");
+    Add(app, "--shard-size", &RunConfig::shard_size,
+        "samples per update shard, fixed across thread counts (0: 128, or batch/4 above 512)");
     Add(app, "--eval-every", &RunConfig::eval_every, "env steps between evaluations and checkpoints");
     Add(app, "--eval-episodes", &RunConfig::eval_episodes, "episodes per evaluation");
     Add(app, "--keep-checkpoints", &RunConfig::keep_checkpoints, "checkpoints kept (plus the best)");

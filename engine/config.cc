@@ -66,7 +66,7 @@ void RunConfig::Validate() const {
   Require(tau > 0 && tau <= 1, "tau must be in (0, 1]");
   Require(actor_lr > 0 && critic_lr > 0 && alpha_lr > 0, "learning rates must be positive");
   Require(initial_alpha > 0, "initial_alpha must be positive");
-  Require(shard_size > 0, "shard_size must be positive");
+  Require(shard_size >= 0, "shard_size must be positive, or 0 for the default");
   Require(eval_every > 0, "eval_every must be positive");
   Require(eval_episodes >= 0 && eval_episodes <= 1000, "eval_episodes must be in 0..1000");
   Require(keep_checkpoints >= 1, "keep_checkpoints must be at least 1");

@@ -42,7 +42,7 @@ struct RunConfig {
   bool auto_alpha = true;
   double initial_alpha = 1.0;
   double max_grad_norm = 0.0;
-  int shard_size = 128;
+  int shard_size = 0;  // 0: 128, or a quarter of the batch above 512 (BsacLearner::AutoShardSize)
 
   // Evaluation, checkpoints, output.
   int64_t eval_every = 5000;

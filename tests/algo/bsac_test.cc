@@ -173,13 +173,14 @@ INSTANTIATE_TEST_SUITE_P(Cases, TorchReference, ::testing::Values(0, 1, 2, 3, 4,
 // Runs `updates` updates on a fixed random replay and returns all parameters, bytes included.
 std::vector<float> Train(const std::string& preset, int action_size, int threads, int updates,
                          uint64_t seed, Variant variant = Variant::kTargetQ,
-                         double reward_scale = 1.0, double reward_factor = 1.0) {
+                         double reward_scale = 1.0, double reward_factor = 1.0,
+                         int shard_size = 32, int batch_size = 100) {
   const int obs_size = 9;
   BsacConfig config;
   config.variant = variant;
   config.reward_scale = reward_scale;
   config.hidden = 16;
-  config.shard_size = 32;
+  config.shard_size = shard_size;
   config.seed = seed;
   config.weighting = EntropyWeighting::kMean;
   BsacLearner learner(MakeBsnPreset(preset, action_size), obs_size,
@@ -194,7 +195,7 @@ std::vector<float> Train(const std::string& preset, int action_size, int threads
   }
   ReplayBatch batch;
   for (int u = 0; u < updates; ++u) {
-    replay.Sample(100, seed, u, batch);  // 100: the last shard is partial
+    replay.Sample(batch_size, seed, u, batch);  // 100: the last shard is partial
     learner.Update(batch, u);
   }
   std::vector<float> all(learner.actor_params().data(), learner.actor_params().data() + learner.actor_params().size());
@@ -232,6 +233,24 @@ TEST(BsacDeterminism, ValueNetworkVariantOneAndTwoThreadsAreBitIdentical) {
   const auto two = Train("walker2d-5p", 6, 2, 300, 5, Variant::kValueNetwork, 2.0);
   EXPECT_TRUE(BitEqual(one, two));
   EXPECT_FALSE(BitEqual(one, Train("walker2d-5p", 6, 1, 300, 5)));  // another algorithm
+}
+
+// The default shard size (0) is 128 up to batch 512 and a quarter of the batch above, in
+// multiples of 16; updates with it equal those with that size given, and differ from another.
+TEST(BsacDeterminism, DefaultShardSizeIsAQuarterOfLargeBatches) {
+  EXPECT_EQ(BsacLearner::AutoShardSize(1), 128);
+  EXPECT_EQ(BsacLearner::AutoShardSize(256), 128);
+  EXPECT_EQ(BsacLearner::AutoShardSize(512), 128);
+  EXPECT_EQ(BsacLearner::AutoShardSize(1024), 256);
+  EXPECT_EQ(BsacLearner::AutoShardSize(1030), 272);
+  EXPECT_EQ(BsacLearner::AutoShardSize(4096), 1024);
+  const auto automatic = Train("hopper-3p", 3, 2, 5, 5, Variant::kTargetQ, 1.0, 1.0, 0, 1030);
+  EXPECT_TRUE(BitEqual(automatic,
+                       Train("hopper-3p", 3, 1, 5, 5, Variant::kTargetQ, 1.0, 1.0, 272, 1030)));
+  EXPECT_FALSE(BitEqual(automatic,
+                        Train("hopper-3p", 3, 1, 5, 5, Variant::kTargetQ, 1.0, 1.0, 128, 1030)));
+  EXPECT_TRUE(BitEqual(Train("hopper-3p", 3, 1, 5, 5, Variant::kTargetQ, 1.0, 1.0, 0, 256),
+                       Train("hopper-3p", 3, 2, 5, 5, Variant::kTargetQ, 1.0, 1.0, 128, 256)));
 }
 
 // Reward scale k on rewards r trains exactly as scale 1 on rewards k r (k a power of two, so
