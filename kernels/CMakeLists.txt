@@ -1,7 +1,9 @@
 # kernels: batched numerics on caller-owned buffers.
 # Data flow: ParamArena (values, grads) -> Dense/StateProjection/activations/TanhGaussian
 #            forward -> losses -> backward (grads +=) -> Adam.Step -> PolyakUpdate.
-# Depends on Eigen (element-wise work, the interface) and OpenBLAS's serial SGEMM (products).
+# Depends on Eigen (element-wise work, the interface), OpenBLAS's SGEMM (products; the pthread
+# build held to one thread) and, with AVX-512, glibc's vector math library libmvec (the
+# tanh-Gaussian head's exp, expm1 and log).
 add_library(kernels STATIC
   activation.cc
   adam.cc
@@ -15,6 +17,9 @@ add_library(kernels STATIC
 )
 target_include_directories(kernels PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(kernels PUBLIC Eigen3::Eigen PRIVATE bsac_openblas)
+if(BSAC_NATIVE)
+  target_link_libraries(kernels PRIVATE mvec)
+endif()
 # Lets a test forbid Eigen heap allocation (Eigen::internal::set_is_malloc_allowed(false)).
 target_compile_definitions(kernels PUBLIC EIGEN_RUNTIME_NO_MALLOC)
 bsac_target_options(kernels)

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "tests/support/numeric.h"
@@ -34,6 +35,30 @@ TEST(TanhGaussian, ForwardMatchesDoubleReference) {
   for (int b = 0; b < kB; ++b) EXPECT_NEAR(logp[b], logp_ref[b], 1e-5 * (1 + std::abs(logp_ref[b])));
 }
 
+// Whole vectors of 16 samples and a tail, |u| from 0 to ~20.
+TEST(TanhGaussian, ForwardMatchesDoubleReferenceOverWholeVectors) {
+  const int a = 4, batch = 37;
+  const auto mean = RandomFloats(a * batch, 11, -12, 12),
+             log_std = RandomFloats(a * batch, 12, -22, 3),  // both clamps reached
+             noise = RandomFloats(a * batch, 13, -2, 2);
+  std::vector<float> act(a * batch), pre(a * batch), logp(batch);
+  TanhGaussianForward(act.data(), pre.data(), logp.data(), mean.data(), log_std.data(),
+                      noise.data(), a, batch);
+  std::vector<double> act_ref(a * batch), logp_ref(batch);
+  const auto md = ToDouble(mean), ld = ToDouble(log_std), nd = ToDouble(noise);
+  TanhGaussianForwardReference(act_ref.data(), logp_ref.data(), md.data(), ld.data(), nd.data(),
+                               a, batch);
+  for (int i = 0; i < a * batch; ++i) {
+    EXPECT_NEAR(act[i], act_ref[i], 1e-6 * std::max(1e-3, std::abs(act_ref[i]))) << i;
+    const double l = std::clamp(ld[i], -20.0, 2.0);
+    EXPECT_NEAR(pre[i], md[i] + std::exp(l) * nd[i], 1e-5 * (1 + std::abs(pre[i]))) << i;
+  }
+  for (int b = 0; b < batch; ++b) {
+    ASSERT_TRUE(std::isfinite(logp[b]));
+    EXPECT_NEAR(logp[b], logp_ref[b], 1e-5 * (1 + std::abs(logp_ref[b]))) << b;
+  }
+}
+
 TEST(TanhGaussian, LogProbIsFiniteAndAccurateForLargeU) {
   // One dimension, u = mean (noise 0 with log-std at the lower clamp), |u| up to 20.
   for (float u : {-20.0f, -15.0f, -9.0f, 0.0f, 9.0f, 15.0f, 20.0f}) {
@@ -55,7 +80,11 @@ TEST(TanhGaussian, DeterministicModeIsTanhOfMean) {
   std::vector<float> act(kA * kB), pre(kA * kB);
   TanhGaussianForward(act.data(), pre.data(), nullptr, mean.data(), log_std.data(), nullptr, kA,
                       kB);
-  for (int i = 0; i < kA * kB; ++i) EXPECT_EQ(act[i], std::tanh(mean[i]));
+  // (The AVX-512 path computes tanh from glibc's vector expm1: within a few ulp of std::tanh.)
+  for (int i = 0; i < kA * kB; ++i) {
+    EXPECT_NEAR(act[i], std::tanh(mean[i]), 6e-7 * std::abs(std::tanh(mean[i]))) << mean[i];
+    EXPECT_EQ(pre[i], mean[i]);
+  }
 }
 
 TEST(TanhGaussian, BackwardMatchesFiniteDifferences) {
