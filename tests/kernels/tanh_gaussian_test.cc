@@ -18,44 +18,35 @@ using bsac::testing::ToDouble;
 
 constexpr int kA = 3, kB = 5;
 
+// A tail of 5 samples alone, then whole vectors of 16 and a tail with |u| up to ~20 and both
+// log-std clamps reached.
 TEST(TanhGaussian, ForwardMatchesDoubleReference) {
-  const auto mean = RandomFloats(kA * kB, 1, -2, 2), log_std = RandomFloats(kA * kB, 2, -3, 1),
-             noise = RandomFloats(kA * kB, 3, -2, 2);
-  std::vector<float> act(kA * kB), pre(kA * kB), logp(kB);
-  TanhGaussianForward(act.data(), pre.data(), logp.data(), mean.data(), log_std.data(),
-                      noise.data(), kA, kB);
-  std::vector<double> act_ref(kA * kB), logp_ref(kB);
-  const auto md = ToDouble(mean), ld = ToDouble(log_std), nd = ToDouble(noise);
-  TanhGaussianForwardReference(act_ref.data(), logp_ref.data(), md.data(), ld.data(), nd.data(),
-                               kA, kB);
-  for (int i = 0; i < kA * kB; ++i) {
-    EXPECT_NEAR(act[i], act_ref[i], 1e-6);
-    EXPECT_NEAR(pre[i], md[i] + std::exp(ld[i]) * nd[i], 1e-5);
-  }
-  for (int b = 0; b < kB; ++b) EXPECT_NEAR(logp[b], logp_ref[b], 1e-5 * (1 + std::abs(logp_ref[b])));
-}
-
-// Whole vectors of 16 samples and a tail, |u| from 0 to ~20.
-TEST(TanhGaussian, ForwardMatchesDoubleReferenceOverWholeVectors) {
-  const int a = 4, batch = 37;
-  const auto mean = RandomFloats(a * batch, 11, -12, 12),
-             log_std = RandomFloats(a * batch, 12, -22, 3),  // both clamps reached
-             noise = RandomFloats(a * batch, 13, -2, 2);
-  std::vector<float> act(a * batch), pre(a * batch), logp(batch);
-  TanhGaussianForward(act.data(), pre.data(), logp.data(), mean.data(), log_std.data(),
-                      noise.data(), a, batch);
-  std::vector<double> act_ref(a * batch), logp_ref(batch);
-  const auto md = ToDouble(mean), ld = ToDouble(log_std), nd = ToDouble(noise);
-  TanhGaussianForwardReference(act_ref.data(), logp_ref.data(), md.data(), ld.data(), nd.data(),
-                               a, batch);
-  for (int i = 0; i < a * batch; ++i) {
-    EXPECT_NEAR(act[i], act_ref[i], 1e-6 * std::max(1e-3, std::abs(act_ref[i]))) << i;
-    const double l = std::clamp(ld[i], -20.0, 2.0);
-    EXPECT_NEAR(pre[i], md[i] + std::exp(l) * nd[i], 1e-5 * (1 + std::abs(pre[i]))) << i;
-  }
-  for (int b = 0; b < batch; ++b) {
-    ASSERT_TRUE(std::isfinite(logp[b]));
-    EXPECT_NEAR(logp[b], logp_ref[b], 1e-5 * (1 + std::abs(logp_ref[b]))) << b;
+  struct Case {
+    int a, batch;
+    float mean, log_lo, log_hi;
+    uint64_t seed;
+  };
+  for (const Case& c : {Case{kA, kB, 2, -3, 1, 1}, Case{4, 37, 12, -22, 3, 11}}) {
+    const int n = c.a * c.batch;
+    const auto mean = RandomFloats(n, c.seed, -c.mean, c.mean),
+               log_std = RandomFloats(n, c.seed + 1, c.log_lo, c.log_hi),
+               noise = RandomFloats(n, c.seed + 2, -2, 2);
+    std::vector<float> act(n), pre(n), logp(c.batch);
+    TanhGaussianForward(act.data(), pre.data(), logp.data(), mean.data(), log_std.data(),
+                        noise.data(), c.a, c.batch);
+    std::vector<double> act_ref(n), logp_ref(c.batch);
+    const auto md = ToDouble(mean), ld = ToDouble(log_std), nd = ToDouble(noise);
+    TanhGaussianForwardReference(act_ref.data(), logp_ref.data(), md.data(), ld.data(),
+                                 nd.data(), c.a, c.batch);
+    for (int i = 0; i < n; ++i) {
+      EXPECT_NEAR(act[i], act_ref[i], 1e-6 * std::max(1e-3, std::abs(act_ref[i]))) << i;
+      const double l = std::clamp(ld[i], -20.0, 2.0);
+      EXPECT_NEAR(pre[i], md[i] + std::exp(l) * nd[i], 1e-5 * (1 + std::abs(pre[i]))) << i;
+    }
+    for (int b = 0; b < c.batch; ++b) {
+      ASSERT_TRUE(std::isfinite(logp[b]));
+      EXPECT_NEAR(logp[b], logp_ref[b], 1e-5 * (1 + std::abs(logp_ref[b]))) << b;
+    }
   }
 }
 
