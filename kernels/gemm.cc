@@ -1,6 +1,7 @@
 #include "kernels/gemm.h"
 
 #include <cblas.h>
+#include <libxsmm.h>
 
 #if defined(__AVX512F__)
 #include <immintrin.h>
@@ -13,7 +14,34 @@ namespace {
 
 void EnsureSingleThreaded() {
   static std::once_flag once;
-  std::call_once(once, [] { openblas_set_num_threads(1); });
+  std::call_once(once, [] {
+    openblas_set_num_threads(1);
+    libxsmm_init();
+  });
+}
+
+// The products of one update shard (batch n = 16-256: the layers' forward C = A B and input
+// gradient C = A^T B) through LIBXSMM's JIT kernels, which work on the operands in place: at
+// these sizes OpenBLAS spends 10-25% of a product packing them (1.1-2x here, bench/README.md).
+// Above 256 OpenBLAS's cache blocking wins. Row-major C = op(A) B is column-major
+// C^T = B^T op(A)^T, so LIBXSMM gets (M, N, K) = (n, m, k) with B first; op(A) = A^T becomes
+// its transposed second operand. Weight gradients (B^T) stay with OpenBLAS: LIBXSMM 1.17 has no
+// JIT kernel with a transposed first operand. False when LIBXSMM has no kernel for the case.
+constexpr int kXsmmMinBatch = 16, kXsmmMaxBatch = 256;
+bool XsmmGemm(Trans trans_a, Trans trans_b, int m, int n, int k, float alpha, const float* a,
+              int lda, const float* b, int ldb, float beta, float* c, int ldc) {
+  if (trans_b != Trans::kNo || n < kXsmmMinBatch || n > kXsmmMaxBatch || alpha != 1.0f ||
+      (beta != 0.0f && beta != 1.0f)) {
+    return false;
+  }
+  const int flags = trans_a == Trans::kYes ? LIBXSMM_GEMM_FLAG_TRANS_B : LIBXSMM_GEMM_FLAG_NONE;
+  const int prefetch = LIBXSMM_PREFETCH_NONE;
+  const libxsmm_blasint lda_x = ldb, ldb_x = lda, ldc_x = ldc;
+  const libxsmm_smmfunction kernel =
+      libxsmm_smmdispatch(n, m, k, &lda_x, &ldb_x, &ldc_x, &alpha, &beta, &flags, &prefetch);
+  if (kernel == nullptr) return false;
+  kernel(b, a, c);
+  return true;
 }
 
 CBLAS_TRANSPOSE ToCblas(Trans t) { return t == Trans::kYes ? CblasTrans : CblasNoTrans; }
@@ -143,6 +171,7 @@ void Gemm(Trans trans_a, Trans trans_b, int m, int n, int k, float alpha, const 
                 trans_b == Trans::kNo ? ldb : 1, beta, c, ldc);
     return;
   }
+  if (XsmmGemm(trans_a, trans_b, m, n, k, alpha, a, lda, b, ldb, beta, c, ldc)) return;
   cblas_sgemm(CblasRowMajor, ToCblas(trans_a), ToCblas(trans_b), m, n, k, alpha, a, lda, b, ldb,
               beta, c, ldc);
 }

@@ -14,7 +14,7 @@ from pathlib import Path
 ROOMS = {"kernels", "vecenv", "algo", "io", "engine"}
 # room -> what it may link to (rooms and external packages, by CMake target prefix).
 ALLOWED = {
-    "kernels": {"Eigen3::Eigen", "bsac_openblas", "mvec"},  # mvec: glibc's vector math
+    "kernels": {"Eigen3::Eigen", "bsac_openblas", "bsac_xsmm", "mvec"},  # mvec: glibc's vector math
     "vecenv": {"mujoco::mujoco", "TBB::tbb"},
     "algo": {"kernels", "TBB::tbb", "tomlplusplus::tomlplusplus"},
     "io": {"kernels", "hdf5::hdf5", "HDF5::HDF5"},
