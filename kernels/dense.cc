@@ -230,6 +230,12 @@ void SmallDwTile(float* stage, double* bias, const float* dy, int64_t ldy, const
       for (int r = 0; r < R; ++r) {
         d[r] = _mm512_maskz_loadu_ps(mask, dy + r * ldy + s);
         if constexpr (kBias) part[r] = _mm512_add_ps(part[r], d[r]);
+        // The next pass's rows, one line per line read: the hardware prefetcher alone left the
+        // row starts to cache misses (+6-20% here; the rest of a row's O > 12 columns reads it
+        // again from L1).
+        if constexpr (J == 0) {
+          _mm_prefetch(reinterpret_cast<const char*>(dy + (r + R) * ldy + s), _MM_HINT_T0);
+        }
       }
       #pragma GCC unroll 32
       for (int j = 0; j < C; ++j) {
