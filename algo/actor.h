@@ -80,9 +80,11 @@ class DagActor {
   // Runs fn(t) once for every t in [0, tasks), possibly concurrently, and returns when all are
   // done.
   using TaskRunner = std::function<void(int tasks, const std::function<void(int)>& fn)>;
-  // Forward with the work of each phase spread over plan.tasks tasks by `run`; the workspace
-  // must be prepared for that many tasks. The result equals Forward's bit for bit: every output
-  // row is computed by the same kernel call on the same inputs, only by another thread.
+  // Forward with the work of each phase spread over plan.tasks tasks, all phases in one call of
+  // `run` (tasks wait for each other between phases, and run any list no task has started, so a
+  // runner that runs the tasks one after the other still finishes); the workspace must be
+  // prepared for that many tasks. The result equals Forward's bit for bit: every output row is
+  // computed by the same kernel call on the same inputs, only maybe by another thread.
   void ForwardSplit(const float* params, const float* obs, const float* noise, Workspace& ws,
                     const SplitPlan& plan, const TaskRunner& run) const;
 
