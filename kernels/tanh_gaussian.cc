@@ -78,7 +78,9 @@ void TanhGaussianForward(float* action, float* pre_tanh, float* log_prob, const 
                          LogStdBounds bounds) {
   if (log_prob != nullptr) std::fill(log_prob, log_prob + batch, 0.0f);
 #if defined(__AVX512F__)
-  for (int d = 0; d < a; ++d) {
+  // The sampling path (every update) in vectors; the deterministic one (acting, evaluation: a
+  // few elements) stays on the scalar loop below, so that its action is std::tanh(mean) exactly.
+  for (int d = 0; d < a && noise != nullptr; ++d) {
     const int64_t row = int64_t{d} * batch;
     for (int b = 0; b < batch; b += 16) {
       const int rest = batch - b;
@@ -90,7 +92,7 @@ void TanhGaussianForward(float* action, float* pre_tanh, float* log_prob, const 
                      bounds);
     }
   }
-  return;
+  if (noise != nullptr) return;
 #endif
   for (int d = 0; d < a; ++d) {
     const int row = d * batch;

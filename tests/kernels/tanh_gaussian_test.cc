@@ -71,9 +71,8 @@ TEST(TanhGaussian, DeterministicModeIsTanhOfMean) {
   std::vector<float> act(kA * kB), pre(kA * kB);
   TanhGaussianForward(act.data(), pre.data(), nullptr, mean.data(), log_std.data(), nullptr, kA,
                       kB);
-  // (The AVX-512 path computes tanh from glibc's vector expm1: within a few ulp of std::tanh.)
   for (int i = 0; i < kA * kB; ++i) {
-    EXPECT_NEAR(act[i], std::tanh(mean[i]), 6e-7 * std::abs(std::tanh(mean[i]))) << mean[i];
+    EXPECT_EQ(act[i], std::tanh(mean[i]));
     EXPECT_EQ(pre[i], mean[i]);
   }
 }
