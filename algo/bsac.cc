@@ -157,8 +157,7 @@ int BsacLearner::AutoShardSize(int batch) {
 }
 
 void BsacLearner::RunShards(int batch, const std::function<void(Shard&, int, int)>& fn) {
-  const int shard = ShardSize(batch);
-  const int count = (batch + shard - 1) / shard;
+  const int shard = ShardSize(batch), count = ShardCount(batch);
   while (static_cast<int>(shards_.size()) < count) shards_.push_back(std::make_unique<Shard>());
   const int a = actor_.action_size(), m = actor_.spec().num_nodes();
   for (int i = 0; i < count; ++i) {
@@ -240,7 +239,7 @@ void BsacLearner::UpdateCritic(const ReplayBatch& batch, uint64_t update_index,
                                UpdateStats& stats) {
   const int bsz = batch.batch, a = actor_.action_size(), m = actor_.spec().num_nodes();
   const int o = actor_.obs_size();
-  const int shards = (bsz + ShardSize(bsz) - 1) / ShardSize(bsz);
+  const int shards = ShardCount(bsz);
   const float gamma = static_cast<float>(config_.gamma), inv_b = 1.0f / bsz;
   const float scale = static_cast<float>(config_.reward_scale);
   const bool v_net = config_.variant == Variant::kValueNetwork;
@@ -326,7 +325,7 @@ UpdateStats BsacLearner::Update(const ReplayBatch& batch, uint64_t update_index,
                                 const UpdateNoise* noise) {
   const int bsz = batch.batch, a = actor_.action_size(), m = actor_.spec().num_nodes();
   const int o = actor_.obs_size();
-  const int shards = (bsz + ShardSize(bsz) - 1) / ShardSize(bsz);
+  const int shards = ShardCount(bsz);
   const float inv_b = 1.0f / bsz;
   const std::vector<float> c = EntropyWeights();
   const uint64_t seed = config_.seed;

@@ -96,7 +96,11 @@ class BsacLearner {
   // their noise from (seed, stream); deterministic ones are tanh(mean). For one env (E = 1) with
   // more than one thread, an actor above kSplitActWeights floats of weights runs its forward
   // over the arena's threads (DagActor::ForwardSplit): the same actions, bit for bit.
+  void Act(const float* obs, int count, bool deterministic, uint64_t stream, float* action);
   static constexpr double kSplitActWeights = 1 << 18;
+  // Tasks of the last Act's forward (1: not split).
+  int ActTasks() const { return act_plan_.tasks; }
+
   // The default shard size: 128 samples up to batch 512, a quarter of the batch (in multiples of
   // 16) above: bigger products run closer to SGEMM's peak (batch 1024 on 2 threads: shards of
   // 256 gave 8-18% more updates/s than 128), and four shards still feed 2-4 threads.
@@ -104,9 +108,7 @@ class BsacLearner {
   int ShardSize(int batch) const {
     return config_.shard_size > 0 ? config_.shard_size : AutoShardSize(batch);
   }
-  // Tasks of the last Act's forward (1: not split).
-  int ActTasks() const { return act_plan_.tasks; }
-  void Act(const float* obs, int count, bool deterministic, uint64_t stream, float* action);
+  int ShardCount(int batch) const { return (batch + ShardSize(batch) - 1) / ShardSize(batch); }
 
   const DagActor& actor() const { return actor_; }
   const BsacConfig& config() const { return config_; }

@@ -173,19 +173,6 @@ inline __m512 LaneSums16(const __m512 (&v)[16]) {
   return _mm512_add_ps(Shuffle(w[0], w[1], even32), Shuffle(w[0], w[1], odd32));
 }
 
-// The sum of the lanes of v.
-inline float LaneSum(__m512 v) {
-  const Int16 hi256 = {8, 9, 10, 11, 12, 13, 14, 15, 0, 1, 2, 3, 4, 5, 6, 7};
-  const Int16 hi128 = {4, 5, 6, 7, 0, 1, 2, 3, 12, 13, 14, 15, 8, 9, 10, 11};
-  const Int16 swap64 = {2, 3, 0, 1, 6, 7, 4, 5, 10, 11, 8, 9, 14, 15, 12, 13};
-  const Int16 swap32 = {1, 0, 3, 2, 5, 4, 7, 6, 9, 8, 11, 10, 13, 12, 15, 14};
-  v = _mm512_add_ps(v, Shuffle(v, hi256));
-  v = _mm512_add_ps(v, Shuffle(v, hi128));
-  v = _mm512_add_ps(v, Shuffle(v, swap64));
-  v = _mm512_add_ps(v, Shuffle(v, swap32));
-  return v[0];
-}
-
 // The 16 lanes of v widened to double and added pairwise: lanes i and i + 8 -> lane i.
 // (_mm512_maskz_cvtps_pd: the unmasked intrinsic trips GCC 12's -Wmaybe-uninitialized, and a
 // __builtin_convertvector came out as four 128-bit conversions.)
@@ -350,7 +337,9 @@ void SmallDw(float* dw, float* db, const float* dy, const float* x, int m, int b
       if (batch_major) {
         TransposeBlock<O>(xt, kDwStride, x, s0, len, len);
       } else {
-        for (int j = 0; j < O; ++j) std::copy_n(x + int64_t{j} * batch + s0, len, xt + j * kDwStride);
+        for (int j = 0; j < O; ++j) {
+          std::copy_n(x + int64_t{j} * batch + s0, len, xt + j * kDwStride);
+        }
       }
       const float* dyb = dy + int64_t{c0} * batch + s0;
       if (db != nullptr) {
@@ -362,7 +351,8 @@ void SmallDw(float* dw, float* db, const float* dy, const float* x, int m, int b
     if (db != nullptr) {
       for (int r = 0; r < rows; ++r) {
         const double* l = bias + 8 * r;
-        db[c0 + r] += static_cast<float>(((l[0] + l[1]) + (l[2] + l[3])) + ((l[4] + l[5]) + (l[6] + l[7])));
+        const double sum = ((l[0] + l[1]) + (l[2] + l[3])) + ((l[4] + l[5]) + (l[6] + l[7]));
+        db[c0 + r] += static_cast<float>(sum);
       }
     }
   }

@@ -33,9 +33,9 @@ T LogOneMinusTanhSquared(T u) {
 }
 
 #if defined(__AVX512F__)
-// 16 samples of one dimension (lanes under `mask`), three transcendentals from glibc's vector
-// math library (libmvec, within 4 ulp): s = exp(l), em = expm1(-2|u|), log(2 + em). With
-// em, tanh(u) = sign(u) (-em) / (2 + em) (no cancellation near 0) and softplus(-2u) =
+// 16 samples of one dimension with noise (lanes under `mask`), three transcendentals from
+// glibc's vector math library (libmvec, within 4 ulp): s = exp(l), em = expm1(-2|u|),
+// log(2 + em). With em, tanh(u) = sign(u) (-em) / (2 + em) (no cancellation near 0) and softplus(-2u) =
 // max(-2u, 0) + log(2 + em), the stable correction above with one exponential for both.
 void TanhGaussian16(float* action, float* pre_tanh, float* log_prob, const float* mean,
                     const float* log_std, const float* noise, __mmask16 mask,
@@ -47,7 +47,7 @@ void TanhGaussian16(float* action, float* pre_tanh, float* log_prob, const float
                           _mm512_maskz_max_ps(all, _mm512_maskz_loadu_ps(mask, log_std),
                                               _mm512_set1_ps(bounds.min)),
                           _mm512_set1_ps(bounds.max));
-  const __m512 e = noise == nullptr ? _mm512_setzero_ps() : _mm512_maskz_loadu_ps(mask, noise);
+  const __m512 e = _mm512_maskz_loadu_ps(mask, noise);
   const __m512 u = _mm512_fmadd_ps(_ZGVeN16v_expf(l), e, _mm512_maskz_loadu_ps(mask, mean));
   _mm512_mask_storeu_ps(pre_tanh, mask, u);
   const __m512 sign = _mm512_set1_ps(-0.0f), two = _mm512_set1_ps(2.0f);
@@ -88,8 +88,7 @@ void TanhGaussianForward(float* action, float* pre_tanh, float* log_prob, const 
           rest >= 16 ? static_cast<__mmask16>(0xFFFF) : static_cast<__mmask16>((1u << rest) - 1);
       TanhGaussian16(action + row + b, pre_tanh + row + b,
                      log_prob == nullptr ? nullptr : log_prob + b, mean + row + b,
-                     log_std + row + b, noise == nullptr ? nullptr : noise + row + b, mask,
-                     bounds);
+                     log_std + row + b, noise + row + b, mask, bounds);
     }
   }
   if (noise != nullptr) return;
