@@ -144,7 +144,7 @@ void DagActor::PrepareWorkspace(Workspace& ws, int batch, int tasks) const {
   const size_t b = static_cast<size_t>(batch), mh = size_t(spec_.num_nodes()) * config_.hidden,
                a = static_cast<size_t>(spec_.action_size());
   ws.batch = batch;
-  for (auto* v : {&ws.z0, &ws.h0, &ws.z1, &ws.h1, &ws.dz0, &ws.dh, &ws.dz1}) v->assign(mh * b, 0.0f);
+  for (auto* v : {&ws.h0, &ws.h1, &ws.dh0, &ws.dh1}) v->assign(mh * b, 0.0f);
   for (auto* v : {&ws.head, &ws.dhead}) v->assign(2 * a * b, 0.0f);
   for (auto* v : {&ws.pre_tanh, &ws.seg_action, &ws.action, &ws.dseg_action}) v->assign(a * b, 0.0f);
   ws.node_log_prob.assign(size_t(spec_.num_nodes()) * b, 0.0f);
@@ -171,13 +171,13 @@ void DagActor::ForwardNode(const float* params, int k, const float* noise, float
       std::copy_n(ws.seg_action.data() + n.parent_rows[r] * b, b, parent_in + r * b);
     }
     // Z0_n += W_parents,n * (parent actions)
-    kernels::DenseForward(ws.z0.data() + begin, params + n.w_parent, nullptr, parent_in, h,
+    kernels::DenseForward(ws.h0.data() + begin, params + n.w_parent, nullptr, parent_in, h,
                           n.parent_size, b, /*accumulate=*/true);
   }
-  kernels::ReluForward(ws.h0.data() + begin, ws.z0.data() + begin, hb);
-  kernels::DenseForward(ws.z1.data() + begin, params + n.w1, params + n.b1, ws.h0.data() + begin,
+  kernels::ReluForward(ws.h0.data() + begin, ws.h0.data() + begin, hb);
+  kernels::DenseForward(ws.h1.data() + begin, params + n.w1, params + n.b1, ws.h0.data() + begin,
                         h, h, b);
-  kernels::ReluForward(ws.h1.data() + begin, ws.z1.data() + begin, hb);
+  kernels::ReluForward(ws.h1.data() + begin, ws.h1.data() + begin, hb);
   float* mean = ws.head.data() + 2 * n.seg_row * b;
   kernels::DenseForward(mean, params + n.w_head, params + n.b_head, ws.h1.data() + begin,
                         2 * n.actions, h, b);
@@ -196,7 +196,7 @@ void DagActor::ForwardNode(const float* params, int k, const float* noise, float
 void DagActor::Forward(const float* params, const float* obs, const float* noise,
                        Workspace& ws) const {
   const int b = ws.batch, h = config_.hidden, m = spec_.num_nodes();
-  kernels::StateProjectionForward(ws.z0.data(), params + w_state_, params + b_state_, obs, m * h,
+  kernels::StateProjectionForward(ws.h0.data(), params + w_state_, params + b_state_, obs, m * h,
                                   obs_size_, b);
   for (int k = 0; k < m; ++k) ForwardNode(params, k, noise, ws.parent_in.data(), ws);
   SegmentsToJoint(ws.action.data(), ws.seg_action.data(), b);
@@ -266,7 +266,7 @@ void DagActor::ForwardSplit(const float* params, const float* obs, const float* 
   const auto run_list = [&](size_t phase, int t) {
     if (phase == 0) {
       for (const auto& [r0, r1] : plan.rows[t]) {
-        kernels::StateProjectionForward(ws.z0.data() + int64_t{r0} * b,
+        kernels::StateProjectionForward(ws.h0.data() + int64_t{r0} * b,
                                         params + w_state_ + int64_t{r0} * obs_size_,
                                         params + b_state_ + r0, obs, r1 - r0, obs_size_, b);
       }
@@ -328,16 +328,18 @@ void DagActor::Backward(const float* params, float* grads, const float* obs, con
                                     ws.seg_action.data() + n.seg_row * b, mean + n.actions * b,
                                     noise == nullptr ? nullptr : noise + n.seg_row * b, n.actions,
                                     b, config_.log_std);
-      kernels::DenseBackward(ws.dh.data() + k * hb, grads + n.w_head, grads + n.b_head, dmean,
+      kernels::DenseBackward(ws.dh1.data() + k * hb, grads + n.w_head, grads + n.b_head, dmean,
                              params + n.w_head, ws.h1.data() + k * hb, 2 * n.actions, h, b);
     }
     const int64_t begin = d->first * hb, size = d->count * hb;
-    kernels::ReluBackward(ws.dz1.data() + begin, ws.dh.data() + begin, ws.h1.data() + begin, size);
+    kernels::ReluBackward(ws.dh1.data() + begin, ws.dh1.data() + begin, ws.h1.data() + begin,
+                          size);
     const Node& first = nodes_[order_[d->first]];
-    kernels::DenseBackwardGrouped(ws.dh.data() + begin, grads + first.w1, grads + first.b1,
-                                  ws.dz1.data() + begin, params + first.w1, ws.h0.data() + begin,
+    kernels::DenseBackwardGrouped(ws.dh0.data() + begin, grads + first.w1, grads + first.b1,
+                                  ws.dh1.data() + begin, params + first.w1, ws.h0.data() + begin,
                                   d->count, h, h, b);
-    kernels::ReluBackward(ws.dz0.data() + begin, ws.dh.data() + begin, ws.h0.data() + begin, size);
+    kernels::ReluBackward(ws.dh0.data() + begin, ws.dh0.data() + begin, ws.h0.data() + begin,
+                          size);
     for (int k = d->first; k < d->first + d->count; ++k) {
       const Node& n = nodes_[order_[k]];
       if (n.parent_size == 0) continue;
@@ -345,7 +347,7 @@ void DagActor::Backward(const float* params, float* grads, const float* obs, con
         std::copy_n(ws.seg_action.data() + n.parent_rows[r] * b, b, ws.parent_in.data() + r * b);
       }
       kernels::DenseBackward(ws.dparent_in.data(), grads + n.w_parent, nullptr,
-                             ws.dz0.data() + k * hb, params + n.w_parent, ws.parent_in.data(), h,
+                             ws.dh0.data() + k * hb, params + n.w_parent, ws.parent_in.data(), h,
                              n.parent_size, b);
       // The gradient reaches the parents through their sampled actions.
       for (int r = 0; r < n.parent_size; ++r) {
@@ -355,7 +357,7 @@ void DagActor::Backward(const float* params, float* grads, const float* obs, con
       }
     }
   }
-  kernels::StateProjectionBackward(grads + w_state_, grads + b_state_, ws.dz0.data(), obs, m * h,
+  kernels::StateProjectionBackward(grads + w_state_, grads + b_state_, ws.dh0.data(), obs, m * h,
                                    obs_size_, b);
 }
 

@@ -33,14 +33,16 @@ class DagActor {
   // Per-batch buffers; one per shard, reused across updates (no allocation per update).
   struct Workspace {
     int batch = 0;
-    std::vector<float> z0, h0, z1, h1;         // [m*H x B]
+    // Hidden layers 0 and 1, [m*H x B] each, activated in place (h = ReLU(z) over z); their
+    // gradients below likewise (dh becomes dz).
+    std::vector<float> h0, h1;
     std::vector<float> head;                   // [2A x B], node segments of 2 A_n rows
     std::vector<float> pre_tanh, seg_action;   // [A x B], node segments
     std::vector<float> node_log_prob;          // [m x B], evaluation order
     std::vector<float> parent_in;              // [max P x B]
     std::vector<float> action;                 // [A x B], joint, env index order
     // Gradients.
-    std::vector<float> dz0, dh, dz1;           // [m*H x B]
+    std::vector<float> dh0, dh1;               // [m*H x B]
     std::vector<float> dhead;                  // [2A x B]
     std::vector<float> dseg_action;            // [A x B], node segments
     std::vector<float> dparent_in;             // [max P x B]

@@ -63,9 +63,12 @@ std::string ToString(Variant variant) {
 }
 
 struct BsacLearner::Shard {
-  DagActor::Workspace actor_ws, next_ws;
-  Critic::Workspace critic_ws, target_ws;
-  Critic::Workspace value_ws, value_target_ws;  // kValueNetwork
+  // One workspace per network, shared by its passes (the soft value's target evaluation, the
+  // losses' forward and backward run one after the other on a shard): half the cache footprint
+  // of a workspace per pass.
+  DagActor::Workspace actor_ws;
+  Critic::Workspace critic_ws;
+  Critic::Workspace value_ws;  // kValueNetwork
   std::vector<float> noise, next_noise;       // [A x b], node-segment rows
   std::vector<float> batch_action;            // [A x b], this shard's replayed actions
   std::vector<float> target;                  // y [b]
@@ -165,12 +168,9 @@ void BsacLearner::RunShards(int batch, const std::function<void(Shard&, int, int
     const int size = std::min(shard, batch - i * shard);
     if (sh.actor_ws.batch != size) {
       actor_.PrepareWorkspace(sh.actor_ws, size);
-      actor_.PrepareWorkspace(sh.next_ws, size);
       critic_.PrepareWorkspace(sh.critic_ws, size);
-      critic_.PrepareWorkspace(sh.target_ws, size);
       if (config_.variant == Variant::kValueNetwork) {
         value_.PrepareWorkspace(sh.value_ws, size);
-        value_.PrepareWorkspace(sh.value_target_ws, size);
       }
       sh.noise.assign(size_t(a) * size, 0.0f);
       sh.next_noise.assign(size_t(a) * size, 0.0f);
@@ -196,22 +196,16 @@ void BsacLearner::RunShards(int batch, const std::function<void(Shard&, int, int
   });
 }
 
-// Shard gradients summed in shard order into the arena's gradient, each shard's buffer zeroed
-// in the same pass: the kernels accumulate, so the buffers must start the next backward at
-// zero, and zeroing them here costs no extra read (a separate fill was 8% of an update).
-void BsacLearner::ReduceGrads(kernels::ParamArena& arena, std::vector<float> Shard::*grads,
-                              int shards) {
-  const auto add = [](float* __restrict out, float* __restrict g, int64_t begin, int64_t end,
-                      bool first) {
-    for (int64_t j = begin; j < end; ++j) {
-      out[j] = first ? g[j] : out[j] + g[j];
-      g[j] = 0.0f;
-    }
-  };
-  float* out = arena.grad();
-  ParallelRanges(arena.size(), [&](int64_t begin, int64_t end) {
-    for (int i = 0; i < shards; ++i) add(out, (shards_[i].get()->*grads).data(), begin, end, i == 0);
-  });
+// One pass over the shards' gradients, the optimiser state and the targets (Adam's StepSum)
+// instead of three (sum, step, Polyak), each a parallel region of its own.
+void BsacLearner::StepOnShards(kernels::ParamArena& arena, kernels::Adam& opt,
+                               std::vector<float> Shard::*grads, int shards,
+                               kernels::ParamArena* target) {
+  std::vector<float*> parts(shards);
+  for (int i = 0; i < shards; ++i) parts[i] = (shards_[i].get()->*grads).data();
+  opt.StepSum(arena.data(), arena.grad(), parts.data(), shards,
+              target != nullptr ? target->data() : nullptr, static_cast<float>(config_.tau),
+              Runner());
 }
 
 void BsacLearner::ParallelRanges(int64_t n, const std::function<void(int64_t, int64_t)>& fn) {
@@ -256,12 +250,12 @@ void BsacLearner::UpdateCritic(const ReplayBatch& batch, uint64_t update_index,
     } else {
       FillNoise(sh.next_noise.data(), a, begin, size, config_.seed, update_index, kNextAction);
     }
-    actor_.Forward(actor_params_.data(), x, sh.next_noise.data(), sh.next_ws);
+    actor_.Forward(actor_params_.data(), x, sh.next_noise.data(), sh.actor_ws);
     critic_.Forward(v_net ? critic_params_.data() : critic_target_params_.data(), x,
-                    sh.next_ws.action.data(), sh.target_ws);
+                    sh.actor_ws.action.data(), sh.critic_ws);
     for (int b = 0; b < size; ++b) {
-      float soft_v = std::min(sh.target_ws.q[b], sh.target_ws.q[size + b]);
-      for (int k = 0; k < m; ++k) soft_v -= c[k] * sh.next_ws.node_log_prob[k * size + b];
+      float soft_v = std::min(sh.critic_ws.q[b], sh.critic_ws.q[size + b]);
+      for (int k = 0; k < m; ++k) soft_v -= c[k] * sh.actor_ws.node_log_prob[k * size + b];
       sh.target[b] = soft_v;
     }
     if (v_net) {
@@ -275,8 +269,8 @@ void BsacLearner::UpdateCritic(const ReplayBatch& batch, uint64_t update_index,
       }
       value_.Backward(value_params_.data(), sh.value_grad.data(), obs, nullptr, false,
                       sh.value_ws);
-      value_.Forward(value_target_params_.data(), next_obs, nullptr, sh.value_target_ws);
-      std::copy_n(sh.value_target_ws.q.data(), size, sh.target.data());
+      value_.Forward(value_target_params_.data(), next_obs, nullptr, sh.value_ws);
+      std::copy_n(sh.value_ws.q.data(), size, sh.target.data());
     }
     // y = k r + gamma (1 - terminated) next value.
     for (int b = 0; b < size; ++b) {
@@ -293,11 +287,12 @@ void BsacLearner::UpdateCritic(const ReplayBatch& batch, uint64_t update_index,
   stats.critic_loss /= bsz;
   stats.mean_q /= bsz;
   stats.value_loss /= bsz;
-  ReduceGrads(critic_params_, &Shard::critic_grad, shards);
-  critic_opt_.Step(critic_params_.data(), critic_params_.grad(), Runner());
+  // The targets follow in the same pass: Q' (target-q) is not read again in this update, nor
+  // V' (v-network), so their Polyak step may come before the actor's.
+  StepOnShards(critic_params_, critic_opt_, &Shard::critic_grad, shards,
+               v_net ? nullptr : &critic_target_params_);
   if (v_net) {
-    ReduceGrads(value_params_, &Shard::value_grad, shards);
-    value_opt_.Step(value_params_.data(), value_params_.grad(), Runner());
+    StepOnShards(value_params_, value_opt_, &Shard::value_grad, shards, &value_target_params_);
   }
 }
 
@@ -329,12 +324,6 @@ UpdateStats BsacLearner::Update(const ReplayBatch& batch, uint64_t update_index,
   const float inv_b = 1.0f / bsz;
   const std::vector<float> c = EntropyWeights();
   const uint64_t seed = config_.seed;
-  const auto Polyak = [&](kernels::ParamArena& target, const kernels::ParamArena& source) {
-    ParallelRanges(source.size(), [&](int64_t begin, int64_t end) {
-      kernels::PolyakUpdate(target.data() + begin, source.data() + begin, end - begin,
-                            static_cast<float>(config_.tau));
-    });
-  };
 
   UpdateStats stats;
   UpdateCritic(batch, update_index, noise, c, stats);
@@ -376,8 +365,7 @@ UpdateStats BsacLearner::Update(const ReplayBatch& batch, uint64_t update_index,
   }
   stats.actor_loss /= bsz;
   for (double& lp : mean_log_prob) lp /= bsz;
-  ReduceGrads(actor_params_, &Shard::actor_grad, shards);
-  actor_opt_.Step(actor_params_.data(), actor_params_.grad(), Runner());
+  StepOnShards(actor_params_, actor_opt_, &Shard::actor_grad, shards, nullptr);
 
   // Temperature: d/d log(alpha) of -log(alpha) (log pi + target) averaged over the batch.
   if (config_.auto_alpha) {
@@ -396,11 +384,6 @@ UpdateStats BsacLearner::Update(const ReplayBatch& batch, uint64_t update_index,
     alpha_opt_.Step(log_alpha_.data(), grad.data());
   }
 
-  if (config_.variant == Variant::kValueNetwork) {
-    Polyak(value_target_params_, value_params_);
-  } else {
-    Polyak(critic_target_params_, critic_params_);
-  }
   ++updates_;
 
   for (float la : log_alpha_) stats.alpha.push_back(std::exp(double{la}));

@@ -134,9 +134,13 @@ class BsacLearner {
  private:
   struct Shard;
   void RunShards(int batch, const std::function<void(Shard&, int begin, int size)>& fn);
-  void ReduceGrads(kernels::ParamArena& arena, std::vector<float> Shard::*grads, int shards);
+  // The optimiser's step on the sum of the shards' gradients, summed in shard order into the
+  // arena's gradient (the shard buffers zeroed for the next backward), with `target` (may be
+  // null) Polyak-averaged toward the new parameters in the same pass.
+  void StepOnShards(kernels::ParamArena& arena, kernels::Adam& opt,
+                    std::vector<float> Shard::*grads, int shards, kernels::ParamArena* target);
   // fn over [0, n) in fixed ranges on the arena's threads: for the elementwise passes (gradient
-  // reduction, Adam, Polyak), whose results do not depend on the split.
+  // sum, Adam, Polyak), whose results do not depend on the split.
   void ParallelRanges(int64_t n, const std::function<void(int64_t, int64_t)>& fn);
   kernels::Adam::RangeRunner Runner();
   // The critic step (and with kValueNetwork the value step); fills the critic part of stats.

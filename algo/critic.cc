@@ -73,7 +73,7 @@ void Critic::Initialize(kernels::ParamArena& arena, uint64_t seed) const {
 void Critic::PrepareWorkspace(Workspace& ws, int batch) const {
   const size_t b = static_cast<size_t>(batch), hh = size_t(heads_) * hidden_;
   ws.batch = batch;
-  for (auto* v : {&ws.z0, &ws.h0, &ws.z1, &ws.h1, &ws.dz0, &ws.dh, &ws.dz1}) v->assign(hh * b, 0.0f);
+  for (auto* v : {&ws.h0, &ws.h1, &ws.dh0, &ws.dh1}) v->assign(hh * b, 0.0f);
   ws.q.assign(heads_ * b, 0.0f);
   ws.dq.assign(heads_ * b, 0.0f);
   ws.daction.assign(size_t(action_size_) * b, 0.0f);
@@ -83,15 +83,15 @@ void Critic::Forward(const float* params, const float* obs, const float* action,
                      Workspace& ws) const {
   const int b = ws.batch, h = hidden_, g = heads_;
   const int64_t n = g * int64_t{h} * b;
-  kernels::StateProjectionForward(ws.z0.data(), params + w_state_, params + b0_, obs, g * h,
+  kernels::StateProjectionForward(ws.h0.data(), params + w_state_, params + b0_, obs, g * h,
                                   obs_size_, b);
   if (action_size_ > 0) {
-    kernels::DenseForward(ws.z0.data(), params + w_action_, nullptr, action, g * h, action_size_,
+    kernels::DenseForward(ws.h0.data(), params + w_action_, nullptr, action, g * h, action_size_,
                           b, /*accumulate=*/true);
   }
-  kernels::ReluForward(ws.h0.data(), ws.z0.data(), n);
-  kernels::DenseForwardGrouped(ws.z1.data(), params + w1_, params + b1_, ws.h0.data(), g, h, h, b);
-  kernels::ReluForward(ws.h1.data(), ws.z1.data(), n);
+  kernels::ReluForward(ws.h0.data(), ws.h0.data(), n);
+  kernels::DenseForwardGrouped(ws.h1.data(), params + w1_, params + b1_, ws.h0.data(), g, h, h, b);
+  kernels::ReluForward(ws.h1.data(), ws.h1.data(), n);
   kernels::DenseForwardGrouped(ws.q.data(), params + w_out_, params + b_out_, ws.h1.data(), g, 1,
                                h, b);
 }
@@ -105,35 +105,35 @@ void Critic::Backward(const float* params, float* grads, const float* obs, const
   for (int g = 0; g < heads_; ++g) {
     // dh1 = w_out^T dq; parameter gradients only when asked for.
     if (grads != nullptr) {
-      kernels::DenseBackward(ws.dh.data() + g * hb, grads + w_out_ + g * h, grads + b_out_ + g,
+      kernels::DenseBackward(ws.dh1.data() + g * hb, grads + w_out_ + g * h, grads + b_out_ + g,
                              ws.dq.data() + g * b, params + w_out_ + g * h, ws.h1.data() + g * hb,
                              1, h, b);
     } else {
-      kernels::DenseBackwardInput(ws.dh.data() + g * hb, ws.dq.data() + g * b,
+      kernels::DenseBackwardInput(ws.dh1.data() + g * hb, ws.dq.data() + g * b,
                                   params + w_out_ + g * h, 1, h, b);
     }
   }
-  kernels::ReluBackward(ws.dz1.data(), ws.dh.data(), ws.h1.data(), n);
+  kernels::ReluBackward(ws.dh1.data(), ws.dh1.data(), ws.h1.data(), n);
   if (grads != nullptr) {
-    kernels::DenseBackwardGrouped(ws.dh.data(), grads + w1_, grads + b1_, ws.dz1.data(),
+    kernels::DenseBackwardGrouped(ws.dh0.data(), grads + w1_, grads + b1_, ws.dh1.data(),
                                   params + w1_, ws.h0.data(), heads_, h, h, b);
   } else {
     for (int g = 0; g < heads_; ++g) {
-      kernels::DenseBackwardInput(ws.dh.data() + g * hb, ws.dz1.data() + g * hb,
+      kernels::DenseBackwardInput(ws.dh0.data() + g * hb, ws.dh1.data() + g * hb,
                                   params + w1_ + int64_t{g} * h * h, h, h, b);
     }
   }
-  kernels::ReluBackward(ws.dz0.data(), ws.dh.data(), ws.h0.data(), n);
+  kernels::ReluBackward(ws.dh0.data(), ws.dh0.data(), ws.h0.data(), n);
   if (grads != nullptr) {
-    kernels::StateProjectionBackward(grads + w_state_, grads + b0_, ws.dz0.data(), obs,
+    kernels::StateProjectionBackward(grads + w_state_, grads + b0_, ws.dh0.data(), obs,
                                      heads_ * h, obs_size_, b);
     if (action_size_ > 0) {
       kernels::DenseBackward(want_daction ? ws.daction.data() : nullptr, grads + w_action_,
-                             nullptr, ws.dz0.data(), params + w_action_, action, heads_ * h,
+                             nullptr, ws.dh0.data(), params + w_action_, action, heads_ * h,
                              action_size_, b);
     }
   } else if (want_daction) {
-    kernels::DenseBackwardInput(ws.daction.data(), ws.dz0.data(), params + w_action_, heads_ * h,
+    kernels::DenseBackwardInput(ws.daction.data(), ws.dh0.data(), params + w_action_, heads_ * h,
                                 action_size_, b);
   }
 }

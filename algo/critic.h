@@ -19,10 +19,13 @@ class Critic {
  public:
   struct Workspace {
     int batch = 0;
-    std::vector<float> z0, h0, z1, h1;  // [G*H x B]
+    // [G*H x B] each. The layers' outputs are activated in place (h = ReLU(z) over z), and
+    // their gradients likewise (dh becomes dz): a quarter of the bytes the separate buffers
+    // had, which kept a shard's working set out of the cache.
+    std::vector<float> h0, h1;          // activations of hidden layers 0 and 1
     std::vector<float> q;               // [G x B]: one row per head
     std::vector<float> dq;              // [G x B]
-    std::vector<float> dz0, dh, dz1;    // [G*H x B]
+    std::vector<float> dh0, dh1;        // their gradients
     std::vector<float> daction;         // [A x B]
   };
 

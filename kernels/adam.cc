@@ -1,5 +1,6 @@
 #include "kernels/adam.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include "kernels/loss.h"
@@ -7,11 +8,8 @@
 namespace bsac::kernels {
 namespace {
 
-struct Coefficients {
-  float b1, one_minus_b1, b2, one_minus_b2, step_size, bias2_sqrt, eps;
-};
-
 // Elements [begin, end) of one step; restrict-qualified so that the loop vectorises.
+template <class Coefficients>
 void AdamRange(float* __restrict params, const float* __restrict grad, float* __restrict m,
                float* __restrict v, int64_t begin, int64_t end, const Coefficients c) {
   for (int64_t i = begin; i < end; ++i) {
@@ -38,18 +36,7 @@ double Adam::Step(float* params, float* grad, const RangeRunner& run) {
       for (int64_t i = 0; i < n; ++i) grad[i] *= c;
     }
   }
-  ++step_;
-  // Each coefficient is computed in double and rounded to float once, as PyTorch does with
-  // its Python-float scalars.
-  const double bias1 = 1.0 - std::pow(config_.beta1, static_cast<double>(step_));
-  const double bias2 = 1.0 - std::pow(config_.beta2, static_cast<double>(step_));
-  const Coefficients c{static_cast<float>(config_.beta1),
-                       static_cast<float>(1.0 - config_.beta1),
-                       static_cast<float>(config_.beta2),
-                       static_cast<float>(1.0 - config_.beta2),
-                       static_cast<float>(config_.lr / bias1),
-                       static_cast<float>(std::sqrt(bias2)),
-                       static_cast<float>(config_.eps)};
+  const Coefficients c = NextCoefficients();
   float* m = m_.data();
   float* v = v_.data();
   const auto update = [=](int64_t begin, int64_t end) { AdamRange(params, grad, m, v, begin, end, c); };
@@ -59,6 +46,68 @@ double Adam::Step(float* params, float* grad, const RangeRunner& run) {
     update(0, n);
   }
   return norm;
+}
+
+Adam::Coefficients Adam::NextCoefficients() {
+  ++step_;
+  // Each coefficient is computed in double and rounded to float once, as PyTorch does with
+  // its Python-float scalars.
+  const double bias1 = 1.0 - std::pow(config_.beta1, static_cast<double>(step_));
+  const double bias2 = 1.0 - std::pow(config_.beta2, static_cast<double>(step_));
+  return Coefficients{static_cast<float>(config_.beta1),
+                      static_cast<float>(1.0 - config_.beta1),
+                      static_cast<float>(config_.beta2),
+                      static_cast<float>(1.0 - config_.beta2),
+                      static_cast<float>(config_.lr / bias1),
+                      static_cast<float>(std::sqrt(bias2)),
+                      static_cast<float>(config_.eps)};
+}
+
+double Adam::StepSum(float* params, float* grad, float* const* parts, int num_parts,
+                     float* target, float tau, const RangeRunner& run) {
+  const int64_t n = size();
+  const auto sum = [=](int64_t begin, int64_t end) {
+    for (int p = 0; p < num_parts; ++p) {
+      float* __restrict part = parts[p];
+      float* __restrict out = grad;
+      for (int64_t i = begin; i < end; ++i) {
+        out[i] = p == 0 ? part[i] : out[i] + part[i];
+        part[i] = 0.0f;
+      }
+    }
+  };
+  const auto whole = [&](const std::function<void(int64_t, int64_t)>& fn) {
+    if (run) {
+      run(n, fn);
+    } else {
+      fn(0, n);
+    }
+  };
+  if (config_.max_grad_norm > 0.0) {
+    whole(sum);
+    const double norm = Step(params, grad, run);
+    if (target != nullptr) {
+      whole([=](int64_t begin, int64_t end) {
+        PolyakUpdate(target + begin, params + begin, end - begin, tau);
+      });
+    }
+    return norm;
+  }
+  const Coefficients c = NextCoefficients();
+  float* m = m_.data();
+  float* v = v_.data();
+  // Blocks of 2048 elements (8 KB per array): the block's gradient sum is still in L1 when the
+  // step reads it, and the new parameters when the targets read them.
+  constexpr int64_t kBlock = 2048;
+  whole([=](int64_t begin, int64_t end) {
+    for (int64_t b0 = begin; b0 < end; b0 += kBlock) {
+      const int64_t b1 = std::min(end, b0 + kBlock);
+      sum(b0, b1);
+      AdamRange(params, grad, m, v, b0, b1, c);
+      if (target != nullptr) PolyakUpdate(target + b0, params + b0, b1 - b0, tau);
+    }
+  });
+  return 0.0;
 }
 
 }  // namespace bsac::kernels

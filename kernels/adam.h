@@ -34,6 +34,17 @@ class Adam {
   // not computed). `run` (optional) spreads the elementwise part over threads.
   double Step(float* params, float* grad, const RangeRunner& run = {});
 
+  // One step on the gradient that is the sum of parts[0..num_parts) (summed in order, in float:
+  // grad = parts[0] + parts[1] + ...), the partial gradients of the batch's shards. The sum is
+  // written to grad[size]; every part is zeroed as it is read, so that accumulating kernels can
+  // start the next backward on it. With `target` (may be null), target networks follow the new
+  // parameters in the same pass: target = (1 - tau) target + tau params (PolyakUpdate). Equal
+  // bit for bit to summing, Step and PolyakUpdate one after the other, in one pass over the
+  // arrays instead of three (a pass per element reads each array once from L1). With clipping
+  // on, the norm of the whole sum is needed first: then the passes stay separate.
+  double StepSum(float* params, float* grad, float* const* parts, int num_parts, float* target,
+                 float tau, const RangeRunner& run = {});
+
   const AdamConfig& config() const { return config_; }
   int64_t step_count() const { return step_; }
   int64_t size() const { return static_cast<int64_t>(m_.size()); }
@@ -45,6 +56,12 @@ class Adam {
   void set_step_count(int64_t step) { step_ = step; }
 
  private:
+  struct Coefficients {
+    float b1, one_minus_b1, b2, one_minus_b2, step_size, bias2_sqrt, eps;
+  };
+  // Advances the step count and returns this step's coefficients.
+  Coefficients NextCoefficients();
+
   AdamConfig config_;
   int64_t step_ = 0;
   std::vector<float> m_;

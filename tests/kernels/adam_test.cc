@@ -7,6 +7,8 @@
 #include <functional>
 #include <vector>
 
+#include "kernels/loss.h"
+
 namespace bsac::kernels {
 namespace {
 
@@ -91,6 +93,50 @@ TEST(Adam, RangeRunnerGivesTheSerialResult) {
   EXPECT_EQ(serial.first_moment(), split.first_moment());
   EXPECT_EQ(serial.second_moment(), split.second_moment());
   EXPECT_NE(p1[5], std::sin(0.5f));  // the parameters moved
+}
+
+// The fused step on shard gradients equals summing them in order, Step and PolyakUpdate one
+// after the other, bit for bit, with and without clipping, whatever the split (n is not a
+// multiple of the fused pass's block); the parts come back zeroed and grad holds their sum.
+TEST(Adam, StepSumEqualsSumThenStepThenPolyak) {
+  const int64_t n = 5000;
+  const float tau = 0.005f;
+  for (const double clip : {0.0, 0.5}) {
+    std::vector<float> p1(n), t1(n);
+    for (int64_t i = 0; i < n; ++i) {
+      p1[i] = std::sin(0.1f * i);
+      t1[i] = std::cos(0.2f * i);
+    }
+    auto p2 = p1, t2 = t1;
+    Adam separate(n, AdamConfig{1e-2, 0.9, 0.999, 1e-8, clip});
+    Adam fused(n, AdamConfig{1e-2, 0.9, 0.999, 1e-8, clip});
+    const Adam::RangeRunner runner = [](int64_t size,
+                                        const std::function<void(int64_t, int64_t)>& fn) {
+      for (int64_t b = 0; b < size; b += 1237) fn(b, std::min<int64_t>(size, b + 1237));
+    };
+    for (int step = 0; step < 3; ++step) {
+      std::vector<std::vector<float>> parts(3, std::vector<float>(n));
+      for (int k = 0; k < 3; ++k) {
+        for (int64_t i = 0; i < n; ++i) parts[k][i] = std::cos(0.37f * i + k + step) / (k + 1);
+      }
+      std::vector<float> sum(n);
+      for (int64_t i = 0; i < n; ++i) sum[i] = parts[0][i] + parts[1][i] + parts[2][i];
+      const double norm = separate.Step(p1.data(), sum.data());
+      PolyakUpdate(t1.data(), p1.data(), n, tau);
+
+      std::vector<float> grad(n, 7.0f);
+      float* ptrs[] = {parts[0].data(), parts[1].data(), parts[2].data()};
+      EXPECT_EQ(fused.StepSum(p2.data(), grad.data(), ptrs, 3, t2.data(), tau, runner), norm);
+      EXPECT_EQ(grad, sum) << "clip " << clip;  // the (clipped) sum, as Step leaves it
+      for (const auto& part : parts) EXPECT_EQ(part, std::vector<float>(n, 0.0f));
+    }
+    EXPECT_EQ(p1, p2) << "clip " << clip;
+    EXPECT_EQ(t1, t2) << "clip " << clip;
+    EXPECT_EQ(separate.first_moment(), fused.first_moment());
+    EXPECT_EQ(separate.second_moment(), fused.second_moment());
+    EXPECT_EQ(fused.step_count(), 3);
+    EXPECT_NE(t2[5], std::cos(1.0f));  // the targets moved
+  }
 }
 
 }  // namespace
