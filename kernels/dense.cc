@@ -90,7 +90,8 @@ void ProjectSmallForwardRows(float* y, const float* w, const float* b, const flo
     for (int j = 0; j < O; ++j) {
       #pragma GCC unroll 32
       for (int q = 0; q < 4; ++q) {
-        const __m512 x = _mm512_load_ps(xt + j * block + s + 16 * q);
+        __m512 x = _mm512_load_ps(xt + j * block + s + 16 * q);
+        if constexpr (R > 1) __asm__("" : "+v"(x));  // one load for the R rows (see SmallDwTile)
         #pragma GCC unroll 32
         for (int r = 0; r < R; ++r) acc[r][q] = _mm512_fmadd_ps(wv[r][j], x, acc[r][q]);
       }
@@ -226,7 +227,10 @@ void SmallDwTile(float* stage, double* bias, const float* dy, int64_t ldy, const
       }
       #pragma GCC unroll 32
       for (int j = 0; j < C; ++j) {
-        const __m512 xv = _mm512_maskz_loadu_ps(mask, xt + (J + j) * kDwStride + s);
+        __m512 xv = _mm512_maskz_loadu_ps(mask, xt + (J + j) * kDwStride + s);
+        // One load for the R rows: without this GCC folds the load into each row's FMA, and
+        // the loads, not the FMAs, set the pace (26 loads for 24 FMAs in the 12 x 2 tile).
+        __asm__("" : "+v"(xv));
         #pragma GCC unroll 32
         for (int r = 0; r < R; ++r) acc[r][j] = _mm512_fmadd_ps(d[r], xv, acc[r][j]);
       }

@@ -105,7 +105,9 @@ void GemvRowsAvx512(int m, int k, float alpha, const float* a, int lda, const fl
     __m512 acc[8];
     for (int q = 0; q < 8; ++q) acc[q] = _mm512_setzero_ps();
     for (int j = 0; j < k16; j += 16) {
-      const __m512 xv = _mm512_loadu_ps(x + j);
+      __m512 xv = _mm512_loadu_ps(x + j);
+      // One load for the 8 rows: GCC would fold it into each row's FMA, doubling the loads.
+      __asm__("" : "+v"(xv));
       for (int q = 0; q < 8; ++q) {
         acc[q] =
             _mm512_fmadd_ps(_mm512_loadu_ps(r + static_cast<ptrdiff_t>(q) * lda + j), xv, acc[q]);
