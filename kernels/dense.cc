@@ -107,6 +107,47 @@ void ProjectSmallForwardRows(float* y, const float* w, const float* b, const flo
   }
 }
 
+// Rows [i, i + R) for larger O (12-24), where R x O weights do not fit the registers: the
+// weights come as broadcasts from memory (one per row and column, each feeding 4 FMAs), the 4
+// input vectors of a column are loaded once for the R rows. 2 loads per 4 FMAs instead of 1 per
+// FMA with the weights in registers and one row at a time.
+template <int O, int R>
+void ProjectSmallForwardRowsBroadcast(float* y, const float* w, const float* b, const float* xt,
+                                      int block, int i, int batch, int s0, int len) {
+  for (int s = 0; s < len; s += 64) {
+    __m512 acc[R][4];
+    #pragma GCC unroll 32
+    for (int r = 0; r < R; ++r) {
+      const __m512 bias = b != nullptr ? _mm512_set1_ps(b[i + r]) : _mm512_setzero_ps();
+      #pragma GCC unroll 4
+      for (int q = 0; q < 4; ++q) acc[r][q] = bias;
+    }
+    #pragma GCC unroll 32
+    for (int j = 0; j < O; ++j) {
+      __m512 x[4];
+      #pragma GCC unroll 4
+      for (int q = 0; q < 4; ++q) {
+        x[q] = _mm512_load_ps(xt + j * block + s + 16 * q);
+        __asm__("" : "+v"(x[q]));  // one load for the R rows (see SmallDwTile)
+      }
+      #pragma GCC unroll 32
+      for (int r = 0; r < R; ++r) {
+        const __m512 wv = _mm512_set1_ps(w[int64_t{i + r} * O + j]);
+        #pragma GCC unroll 4
+        for (int q = 0; q < 4; ++q) acc[r][q] = _mm512_fmadd_ps(wv, x[q], acc[r][q]);
+      }
+    }
+    #pragma GCC unroll 32
+    for (int r = 0; r < R; ++r) {
+      float* out = y + int64_t{i + r} * batch + s0 + s;
+      #pragma GCC unroll 4
+      for (int q = 0; q < 4; ++q) {
+        _mm512_mask_storeu_ps(out + 16 * q, TailMask(len - s - 16 * q), acc[r][q]);
+      }
+    }
+  }
+}
+
 // y[i, s] = b[i] + sum_j w[i, j] obs[s, j], in blocks of 512 samples transposed on the stack.
 template <int O>
 void ProjectSmallForward(float* y, const float* w, const float* b, const float* obs, int m,
@@ -117,6 +158,11 @@ void ProjectSmallForward(float* y, const float* w, const float* b, const float* 
     const int len = std::min(kBlock, batch - s0), padded = (len + 63) & ~63;
     TransposeBlock<O>(xt, kBlock, obs, s0, len, padded);
     int i = 0;
+    if constexpr (O > 11) {
+      for (; i + 4 <= m; i += 4) {
+        ProjectSmallForwardRowsBroadcast<O, 4>(y, w, b, xt, kBlock, i, batch, s0, len);
+      }
+    }
     for (; i + kRows <= m; i += kRows) {
       ProjectSmallForwardRows<O, kRows>(y, w, b, xt, kBlock, i, batch, s0, len);
     }
