@@ -8,7 +8,8 @@
 namespace bsac::kernels {
 namespace {
 
-// Elements [begin, end) of one step; restrict-qualified so that the loop vectorises.
+// Elements [begin, end) of one step; restrict-qualified so that the loop vectorises. (A template
+// only because Adam::Coefficients is private.)
 template <class Coefficients>
 void AdamRange(float* __restrict params, const float* __restrict grad, float* __restrict m,
                float* __restrict v, int64_t begin, int64_t end, const Coefficients c) {

@@ -40,8 +40,8 @@ class Adam {
   // start the next backward on it. With `target` (may be null), target networks follow the new
   // parameters in the same pass: target = (1 - tau) target + tau params (PolyakUpdate). Equal
   // bit for bit to summing, Step and PolyakUpdate one after the other, in one pass over the
-  // arrays instead of three (a pass per element reads each array once from L1). With clipping
-  // on, the norm of the whole sum is needed first: then the passes stay separate.
+  // arrays instead of three. With clipping on, the norm of the whole sum is needed first: then
+  // the passes stay separate.
   double StepSum(float* params, float* grad, float* const* parts, int num_parts, float* target,
                  float tau, const RangeRunner& run = {});
 
