@@ -201,9 +201,9 @@ void BsacLearner::RunShards(int batch, const std::function<void(Shard&, int, int
 void BsacLearner::StepOnShards(kernels::ParamArena& arena, kernels::Adam& opt,
                                std::vector<float> Shard::*grads, int shards,
                                kernels::ParamArena* target) {
-  std::vector<float*> parts(shards);
-  for (int i = 0; i < shards; ++i) parts[i] = (shards_[i].get()->*grads).data();
-  opt.StepSum(arena.data(), arena.grad(), parts.data(), shards,
+  grad_parts_.resize(shards);  // no allocation after the first update
+  for (int i = 0; i < shards; ++i) grad_parts_[i] = (shards_[i].get()->*grads).data();
+  opt.StepSum(arena.data(), arena.grad(), grad_parts_.data(), shards,
               target != nullptr ? target->data() : nullptr, static_cast<float>(config_.tau),
               Runner());
 }

@@ -161,6 +161,7 @@ class BsacLearner {
   kernels::Adam actor_opt_, critic_opt_, alpha_opt_, value_opt_;
   int64_t updates_ = 0;
   std::vector<std::unique_ptr<Shard>> shards_;
+  std::vector<float*> grad_parts_;  // StepOnShards' list of the shards' gradient buffers
   struct Arena;
   std::unique_ptr<Arena> arena_;
   DagActor::Workspace act_ws_;

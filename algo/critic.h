@@ -20,8 +20,8 @@ class Critic {
   struct Workspace {
     int batch = 0;
     // [G*H x B] each. The layers' outputs are activated in place (h = ReLU(z) over z), and
-    // their gradients likewise (dh becomes dz): a quarter of the bytes the separate buffers
-    // had, which kept a shard's working set out of the cache.
+    // their gradients likewise (dh becomes dz): 4 buffers where separate ones took 7, a
+    // smaller working set per shard.
     std::vector<float> h0, h1;          // activations of hidden layers 0 and 1
     std::vector<float> q;               // [G x B]: one row per head
     std::vector<float> dq;              // [G x B]
