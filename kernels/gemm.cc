@@ -8,6 +8,7 @@
 #endif
 
 #include <mutex>
+#include <utility>
 
 namespace bsac::kernels {
 namespace {
@@ -62,6 +63,55 @@ float Sum(__m512 v) {
   return _mm_cvtss_f32(_mm_hadd_ps(d, d));
 }
 
+// Long rows with x held in registers: NV = ceil(k / 16) <= 24 vectors of x loaded once, so the
+// row loop issues one load per FMA (the weights) instead of two. The sums are those of the
+// general loop below, in its order: within the whole 64-float blocks vector v goes to chain
+// v % 4, the remaining whole vectors to chain 0, the masked tail to chain 1.
+template <int NV, class Store>
+void GemvRowsXInRegisters(int m, int k, const float* a, int lda, const float* x,
+                          const Store& store) {
+  const int full = k / 16, blocked = k / 64 * 4;
+  const __mmask16 tail = static_cast<__mmask16>((1u << (k - 16 * full)) - 1u);
+  __m512 xv[NV];
+  #pragma GCC unroll 24
+  for (int v = 0; v < NV; ++v) {
+    xv[v] = v < full ? _mm512_loadu_ps(x + 16 * v) : _mm512_maskz_loadu_ps(tail, x + 16 * v);
+    __asm__("" : "+v"(xv[v]));  // kept in registers for all rows
+  }
+  for (int i = 0; i < m; ++i) {
+    const float* r = a + static_cast<ptrdiff_t>(i) * lda;
+    __m512 c[4] = {_mm512_setzero_ps(), _mm512_setzero_ps(), _mm512_setzero_ps(),
+                   _mm512_setzero_ps()};
+    #pragma GCC unroll 24
+    for (int v = 0; v < NV; ++v) {
+      if (v < blocked) {
+        c[v % 4] = _mm512_fmadd_ps(_mm512_loadu_ps(r + 16 * v), xv[v], c[v % 4]);
+      } else if (v < full) {
+        c[0] = _mm512_fmadd_ps(_mm512_loadu_ps(r + 16 * v), xv[v], c[0]);
+      } else {
+        c[1] = _mm512_fmadd_ps(_mm512_maskz_loadu_ps(tail, r + 16 * v), xv[v], c[1]);
+      }
+    }
+    store(i, Sum(_mm512_add_ps(_mm512_add_ps(c[0], c[1]), _mm512_add_ps(c[2], c[3]))));
+  }
+}
+
+// k <= 16 * 24 = 384: 24 vectors of x, 4 chains and the row's vector fit the 32 registers.
+constexpr int kMaxXVectors = 24;
+
+template <class Store, int... NV>
+void XInRegistersTable(int m, int k, const float* a, int lda, const float* x, const Store& store,
+                       std::integer_sequence<int, NV...>) {
+  const int nv = (k + 15) / 16;
+  // One call of the instance for nv vectors (NV + 1 = nv).
+  ((NV + 1 == nv ? (GemvRowsXInRegisters<NV + 1>(m, k, a, lda, x, store), 0) : 0), ...);
+}
+
+template <class Store>
+void XInRegisters(int m, int k, const float* a, int lda, const float* x, const Store& store) {
+  XInRegistersTable(m, k, a, lda, x, store, std::make_integer_sequence<int, kMaxXVectors>());
+}
+
 // The batch-1 product: y[i * incy] = alpha * (A[m x k] x)[i] + beta * y[i * incy], A row-major
 // with leading dimension lda, x contiguous; k in steps of 16 with a masked tail. About 1.7x
 // cblas_sgemv for 256 x 256 (2.0 vs 3.3 us), see bench/README.md.
@@ -73,9 +123,16 @@ void GemvRowsAvx512(int m, int k, float alpha, const float* a, int lda, const fl
     float& out = y[static_cast<ptrdiff_t>(i) * incy];
     out = beta == 0.0f ? alpha * dot : alpha * dot + beta * out;
   };
+  if (k >= 64 && k <= 16 * kMaxXVectors) {
+    // x in registers: 256 x 256 1.8 us against 2.3, humanoid-5p's 1280 x 376 projection 23
+    // against 24.6 (bench/README.md).
+    XInRegisters(m, k, a, lda, x, store);
+    return;
+  }
   if (k >= 64) {
-    // Long rows: one row at a time, 4 chains along it. A single sequential stream is what the
-    // prefetchers serve best (about L2 bandwidth for 256 x 256, 1.7x the 8-row blocking).
+    // Longer rows: one row at a time, 4 chains along it. A single sequential stream is what the
+    // prefetchers serve best (1.7x the 8-row blocking for 256 x 256; 2 or 4 rows sharing the x
+    // loads were slower too).
     for (int i = 0; i < m; ++i) {
       const float* r = a + static_cast<ptrdiff_t>(i) * lda;
       __m512 c0 = _mm512_setzero_ps(), c1 = c0, c2 = c0, c3 = c0;
