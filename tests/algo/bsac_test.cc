@@ -174,9 +174,11 @@ INSTANTIATE_TEST_SUITE_P(Cases, TorchReference, ::testing::Values(0, 1, 2, 3, 4,
 std::vector<float> Train(const std::string& preset, int action_size, int threads, int updates,
                          uint64_t seed, Variant variant = Variant::kTargetQ,
                          double reward_scale = 1.0, double reward_factor = 1.0,
-                         int shard_size = 32, int batch_size = 100) {
+                         int shard_size = 32, int batch_size = 100,
+                         double max_grad_norm = 0.0) {
   const int obs_size = 9;
   BsacConfig config;
+  config.max_grad_norm = max_grad_norm;
   config.variant = variant;
   config.reward_scale = reward_scale;
   config.hidden = 16;
@@ -233,6 +235,15 @@ TEST(BsacDeterminism, ValueNetworkVariantOneAndTwoThreadsAreBitIdentical) {
   const auto two = Train("walker2d-5p", 6, 2, 300, 5, Variant::kValueNetwork, 2.0);
   EXPECT_TRUE(BitEqual(one, two));
   EXPECT_FALSE(BitEqual(one, Train("walker2d-5p", 6, 1, 300, 5)));  // another algorithm
+}
+
+// With gradient clipping the optimiser sums the shards, clips and steps in separate passes
+// (Adam::StepSum): still bit-identical for 1 and 2 threads, and clipping changes the result.
+TEST(BsacDeterminism, ClippedUpdatesOneAndTwoThreadsAreBitIdentical) {
+  const auto one = Train("walker2d-5p", 6, 1, 200, 5, Variant::kTargetQ, 1.0, 1.0, 32, 100, 0.05);
+  const auto two = Train("walker2d-5p", 6, 2, 200, 5, Variant::kTargetQ, 1.0, 1.0, 32, 100, 0.05);
+  EXPECT_TRUE(BitEqual(one, two));
+  EXPECT_FALSE(BitEqual(one, Train("walker2d-5p", 6, 1, 200, 5)));
 }
 
 // The default shard size (0) is 128 up to batch 512 and a quarter of the batch above, in
