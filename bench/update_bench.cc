@@ -45,13 +45,13 @@ void BM_Update(benchmark::State& state, const std::string& preset, Task task,
   state.SetLabel(preset + " " + task.name + " " + variant + " " + kernels::BlasCoreName());
 }
 
-// The whole actor at batch 1 through BsacLearner::Act (deterministic): acting for one env, on a
-// learner of 1 or 2 threads.
-void BM_Act(benchmark::State& state, const std::string& preset, Task task) {
-  ActProbe probe(preset, task.obs, task.act, static_cast<int>(state.range(0)));
+// The whole actor at batch 1 through BsacLearner::Act (deterministic): acting for one env on
+// an observation of `env` under way (ActProbe), on a learner of 1 or 2 threads.
+void BM_Act(benchmark::State& state, const std::string& preset, const std::string& env) {
+  ActProbe probe(preset, env, static_cast<int>(state.range(0)));
   for (int i = 0; i < 20; ++i) probe.Act();
   for (auto _ : state) probe.Act();
-  state.SetLabel(preset + " " + task.name);
+  state.SetLabel(preset + " " + env);
 }
 
 void RegisterAll() {
@@ -77,9 +77,14 @@ void RegisterAll() {
         ->UseRealTime()
         ->Unit(benchmark::kMillisecond);
   }
-  for (const auto& [preset, task] : rows) {
-    benchmark::RegisterBenchmark(("Act/" + preset + "/" + task.name + "/batch:1").c_str(), BM_Act,
-                                 preset, task)
+  // Humanoid-v3's observations end in 84 zeros (contact forces, not computed by v2/v3), whose
+  // weights the batch-1 product skips; v4 fills them, and its row reads every weight.
+  std::vector<std::pair<std::string, std::string>> actors;
+  for (const auto& [preset, task] : rows) actors.emplace_back(preset, std::string(task.name) + "-v3");
+  actors.emplace_back("humanoid-5p", "Humanoid-v4");
+  for (const auto& [preset, env] : actors) {
+    benchmark::RegisterBenchmark(("Act/" + preset + "/" + env + "/batch:1").c_str(), BM_Act,
+                                 preset, env)
         ->Arg(1)
         ->Arg(2)
         ->ArgName("threads")

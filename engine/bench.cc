@@ -223,9 +223,8 @@ class Bench {
     out_ << fmt::format("  {:<12} {:<12} {:>7} {:>10}\n", "preset", "task", "threads",
                         "us/action");
     for (const Net& n : Nets()) {
-      const vecenv::TaskSpec spec = vecenv::GetTaskSpec(n.task);
       for (int t : thread_counts) {
-        probes::ActProbe probe(n.preset, spec.obs_size, spec.action_size, t);
+        probes::ActProbe probe(n.preset, n.task, t);
         const double us = probe.Microseconds(seconds_ / 2);
         rows_.push_back({"act", n.task, n.preset, 0, t, 1, {{"microseconds", us}}});
         out_ << fmt::format("  {:<12} {:<12} {:>7} {:>10.1f}\n", n.preset, n.task, t, us);

@@ -28,6 +28,8 @@ inline float HorizontalSum(Vec v) {
   return s;
 }
 constexpr const char* kVectorNameValue = "AVX-512";
+// Two FMA pipes x 4-cycle latency need 8 chains; 16 leaves slack and fits the 32 registers.
+constexpr int kAccumulators = 16;
 #else
 using Vec = __m256;
 constexpr int kLanes = 8;
@@ -42,9 +44,10 @@ inline float HorizontalSum(Vec v) {
   return s;
 }
 constexpr const char* kVectorNameValue = "AVX2";
+// 16 registers only: 16 chains plus the two operands spill to the stack and measure half the
+// peak (55 against 110 GFLOP/s on a Zen 3 core). 12 chains cover 2 pipes x 5-cycle latency.
+constexpr int kAccumulators = 12;
 #endif
-// Two FMA pipes x 4-cycle latency need 8 chains; 16 leaves slack and still fits the registers.
-constexpr int kAccumulators = 16;
 constexpr double kFlopsPerFmaIteration = 2.0 * kLanes * kAccumulators;
 
 volatile float g_fma_multiplier = 0.999999f;  // volatile: no constant folding of the chains.

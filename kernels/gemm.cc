@@ -63,10 +63,12 @@ float Sum(__m512 v) {
   return _mm_cvtss_f32(_mm_hadd_ps(d, d));
 }
 
-// Long rows with x held in registers: NV = ceil(k / 16) <= 24 vectors of x loaded once, so the
-// row loop issues one load per FMA (the weights) instead of two. The sums are those of the
-// general loop below, in its order: within the whole 64-float blocks vector v goes to chain
-// v % 4, the remaining whole vectors to chain 0, the masked tail to chain 1.
+// Long rows with x held in registers: the first NV <= ceil(k / 16) <= 24 vectors of x loaded
+// once, so the row loop issues one load per FMA (the weights) instead of two. The sums are those
+// of the general loop below, in its order: within the whole 64-float blocks vector v goes to
+// chain v % 4, the remaining whole vectors to chain 0, the masked tail to chain 1. Vectors from
+// NV on must be zero in x: they would add exact zeros (chains start at +0, and +0 + -0 = +0), so
+// their weights are not read.
 template <int NV, class Store>
 void GemvRowsXInRegisters(int m, int k, const float* a, int lda, const float* x,
                           const Store& store) {
@@ -100,16 +102,42 @@ void GemvRowsXInRegisters(int m, int k, const float* a, int lda, const float* x,
 constexpr int kMaxXVectors = 24;
 
 template <class Store, int... NV>
-void XInRegistersTable(int m, int k, const float* a, int lda, const float* x, const Store& store,
-                       std::integer_sequence<int, NV...>) {
-  const int nv = (k + 15) / 16;
+void XInRegistersTable(int m, int k, int nv, const float* a, int lda, const float* x,
+                       const Store& store, std::integer_sequence<int, NV...>) {
   // One call of the instance for nv vectors (NV + 1 = nv).
   ((NV + 1 == nv ? (GemvRowsXInRegisters<NV + 1>(m, k, a, lda, x, store), 0) : 0), ...);
 }
 
+// The number of vectors of x[k] up to its last non-zero one (0 if x is all zero).
+int UsedVectors(int k, const float* x) {
+  int nv = (k + 15) / 16;
+  if (nv * 16 > k) {
+    const __mmask16 tail = static_cast<__mmask16>((1u << (k - 16 * (nv - 1))) - 1u);
+    if (_mm512_mask_cmpneq_ps_mask(tail, _mm512_maskz_loadu_ps(tail, x + 16 * (nv - 1)),
+                                   _mm512_setzero_ps()) != 0) {
+      return nv;
+    }
+    --nv;
+  }
+  while (nv > 0 && _mm512_cmpneq_ps_mask(_mm512_loadu_ps(x + 16 * (nv - 1)),
+                                         _mm512_setzero_ps()) == 0) {
+    --nv;
+  }
+  return nv;
+}
+
+// Trailing zero vectors of x are skipped: Humanoid-v2/v3 observations end in 84 zeros
+// (cfrc_ext, never filled under MuJoCo 2.x), a fifth of the state projection's weights at batch
+// 1. The sums are unchanged bit for bit, for finite weights (an infinite weight times zero would
+// have given NaN).
 template <class Store>
 void XInRegisters(int m, int k, const float* a, int lda, const float* x, const Store& store) {
-  XInRegistersTable(m, k, a, lda, x, store, std::make_integer_sequence<int, kMaxXVectors>());
+  const int nv = UsedVectors(k, x);
+  if (nv == 0) {
+    for (int i = 0; i < m; ++i) store(i, 0.0f);
+    return;
+  }
+  XInRegistersTable(m, k, nv, a, lda, x, store, std::make_integer_sequence<int, kMaxXVectors>());
 }
 
 // The batch-1 product: y[i * incy] = alpha * (A[m x k] x)[i] + beta * y[i * incy], A row-major

@@ -7,6 +7,7 @@
 
 #include "algo/bsac.h"
 #include "kernels/rng.h"
+#include "vecenv/registry.h"
 
 namespace bsac::probes {
 namespace {
@@ -83,16 +84,25 @@ struct ActProbe::Impl {
   std::vector<float> obs, action;
 };
 
-ActProbe::ActProbe(const std::string& preset, int obs_size, int action_size, int threads)
+ActProbe::ActProbe(const std::string& preset, const std::string& task, int threads)
     : impl_(std::make_unique<Impl>()) {
+  const vecenv::TaskSpec spec = vecenv::GetTaskSpec(task);
   algo::BsacConfig config;
   config.seed = 1;
   impl_->learner = std::make_unique<algo::BsacLearner>(
-      algo::MakeBsnPreset(preset, action_size), obs_size, std::vector<float>(action_size, 1.0f),
-      config, threads);
-  impl_->obs.resize(obs_size);
-  kernels::FillUniform(impl_->obs.data(), obs_size, -1, 1, 5, 0);
-  impl_->action.resize(action_size);
+      algo::MakeBsnPreset(preset, spec.action_size), spec.obs_size,
+      std::vector<float>(spec.action_size, 1.0f), config, threads);
+  impl_->obs.resize(spec.obs_size);
+  // A state of an episode under way: 100 steps of seeded uniform actions after a seeded reset,
+  // resetting where an episode ends (Humanoid-v4 reports contact forces by then).
+  const auto env = vecenv::MakeEnv(task, /*seed=*/1);
+  env->Reset(impl_->obs.data());
+  impl_->action.resize(spec.action_size);
+  for (int i = 0; i < 100; ++i) {
+    kernels::FillUniform(impl_->action.data(), spec.action_size, -1, 1, 5, i);
+    const vecenv::StepResult r = env->Step(impl_->action.data(), impl_->obs.data());
+    if (r.terminated || r.truncated) env->Reset(impl_->obs.data());
+  }
 }
 
 ActProbe::~ActProbe() = default;

@@ -35,10 +35,13 @@ class UpdateProbe {
 };
 
 // The whole actor at batch 1 (BsacLearner::Act, deterministic, as when acting for one env), on
-// a learner with `threads` threads (large actors split their forward over them).
+// a learner with `threads` threads (large actors split their forward over them), for the
+// observation of `task` (a vecenv task name) 100 seeded random steps after a seeded reset. Real observations
+// matter: the batch-1 product skips the weights of trailing zero inputs (Humanoid-v2/v3's 84
+// zero contact forces).
 class ActProbe {
  public:
-  ActProbe(const std::string& preset, int obs_size, int action_size, int threads = 1);
+  ActProbe(const std::string& preset, const std::string& task, int threads = 1);
   ~ActProbe();
   ActProbe(const ActProbe&) = delete;
   ActProbe& operator=(const ActProbe&) = delete;

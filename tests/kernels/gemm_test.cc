@@ -2,8 +2,10 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cstring>
+#include <limits>
 #include <thread>
 #include <tuple>
 
@@ -58,6 +60,45 @@ TEST(Gemm, BatchOneProductEqualsReferenceLoop) {
       }
     }
   }
+}
+
+// The batch-1 product does not read the weights of trailing all-zero vectors of x (Humanoid-v3's
+// 84 zeros): NaN weights there leave the result bit-identical to finite ones, and that result
+// is the reference loop's.
+TEST(Gemm, BatchOneProductSkipsTheWeightsOfTrailingZeroInputs) {
+#if defined(__AVX512F__)
+  for (const int k : {64, 65, 256, 376, 384}) {
+    for (const int zeros : {0, 1, 15, 16, 17, 84, k - 1, k}) {
+      for (const float beta : {0.0f, 0.5f}) {
+        const int m = 37, lda = k + 3, nonzero = k - zeros;
+        auto a = RandomFloats(static_cast<int64_t>(m) * lda, 16);
+        auto x = RandomFloats(k, 17);
+        std::fill(x.begin() + nonzero, x.end(), 0.0f);
+        const auto y0 = RandomFloats(m, 18);
+        auto y = y0, y_ref = y0, y_poisoned = y0;
+        Gemm(Trans::kNo, Trans::kNo, m, 1, k, 0.75f, a.data(), lda, x.data(), 1, beta, y.data(),
+             1);
+        GemmReference(Trans::kNo, Trans::kNo, m, 1, k, 0.75f, a.data(), lda, x.data(), 1, beta,
+                      y_ref.data(), 1);
+        EXPECT_LE(WorstRatio(y.data(), y_ref.data(), m, 2e-6 * k, 1e-6), 1.0)
+            << "k " << k << " zeros " << zeros << " beta " << beta;
+        // Columns from the first all-zero vector of 16 on are never read.
+        const int first_skipped = std::min(k, (nonzero + 15) / 16 * 16);
+        for (int i = 0; i < m; ++i) {
+          std::fill(a.begin() + static_cast<int64_t>(i) * lda + first_skipped,
+                    a.begin() + static_cast<int64_t>(i) * lda + k,
+                    std::numeric_limits<float>::quiet_NaN());
+        }
+        Gemm(Trans::kNo, Trans::kNo, m, 1, k, 0.75f, a.data(), lda, x.data(), 1, beta,
+             y_poisoned.data(), 1);
+        EXPECT_EQ(std::memcmp(y.data(), y_poisoned.data(), sizeof(float) * m), 0)
+            << "k " << k << " zeros " << zeros << " beta " << beta;
+      }
+    }
+  }
+#else
+  GTEST_SKIP() << "the skip belongs to the AVX-512 batch-1 path";
+#endif
 }
 
 TEST(Gemm, BetaZeroOverwrites) {
