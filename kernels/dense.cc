@@ -2,8 +2,10 @@
 
 #include <Eigen/Core>
 
-#if defined(__AVX512F__)
+#if defined(__AVX512F__) || (defined(__AVX2__) && defined(__FMA__))
 #include <immintrin.h>
+// Register kernels for small inputs (AVX-512 or AVX2 + FMA); without them OpenBLAS takes all.
+#define BSAC_SMALL_KERNELS 1
 #endif
 
 #include <algorithm>
@@ -42,19 +44,13 @@ __m512d Widen(const float* p) {
 }
 #endif
 
-#if defined(__AVX512F__)
+#if defined(BSAC_SMALL_KERNELS)
 // The state projection for small observations (Hopper 11, Walker2d 17), and the weight gradient
 // of any dense layer with K <= 24 inputs (the action parts of critics, parents' actions): a GEMM
 // with K this small leaves OpenBLAS at 0.2-0.5 of the FMA peak, so register kernels take them.
 // Below kSmallMinBatch samples the padding to whole vectors costs more than it saves (batch 1
 // is a GEMV in gemm.cc).
 constexpr int kSmallObs = 24, kSmallMinBatch = 32;
-
-// Lanes [0, rest) of 16 (none for rest <= 0).
-__mmask16 TailMask(int rest) {
-  if (rest <= 0) return 0;
-  return rest >= 16 ? static_cast<__mmask16>(0xFFFF) : static_cast<__mmask16>((1u << rest) - 1);
-}
 
 // Samples [s0, s0 + len) of obs[B x O] transposed into xt[O x kBlock], zero-padded to `padded`.
 template <int O>
@@ -66,6 +62,15 @@ void TransposeBlock(float* xt, int block, const float* obs, int s0, int len, int
   for (int j = 0; j < O; ++j) {
     for (int s = len; s < padded; ++s) xt[j * block + s] = 0.0f;
   }
+}
+
+#endif
+
+#if defined(__AVX512F__)
+// Lanes [0, rest) of 16 (none for rest <= 0).
+__mmask16 TailMask(int rest) {
+  if (rest <= 0) return 0;
+  return rest >= 16 ? static_cast<__mmask16>(0xFFFF) : static_cast<__mmask16>((1u << rest) - 1);
 }
 
 // Rows [i, i + R) of y for the transposed block: the R x O weights (and the biases) stay in
@@ -148,26 +153,22 @@ void ProjectSmallForwardRowsBroadcast(float* y, const float* w, const float* b, 
   }
 }
 
-// y[i, s] = b[i] + sum_j w[i, j] obs[s, j], in blocks of 512 samples transposed on the stack.
+// Rows [0, m) of y for one transposed block of samples [s0, s0 + len), padded to kForwardStep.
+constexpr int kForwardStep = 64;
 template <int O>
-void ProjectSmallForward(float* y, const float* w, const float* b, const float* obs, int m,
-                         int batch) {
-  constexpr int kBlock = 512, kRows = O <= 11 ? 2 : 1;  // R x O weights + R x 4 + 1 <= 32 registers
-  alignas(64) float xt[O * kBlock];
-  for (int s0 = 0; s0 < batch; s0 += kBlock) {
-    const int len = std::min(kBlock, batch - s0), padded = (len + 63) & ~63;
-    TransposeBlock<O>(xt, kBlock, obs, s0, len, padded);
-    int i = 0;
-    if constexpr (O > 11) {
-      for (; i + 4 <= m; i += 4) {
-        ProjectSmallForwardRowsBroadcast<O, 4>(y, w, b, xt, kBlock, i, batch, s0, len);
-      }
+void ProjectSmallForwardBlock(float* y, const float* w, const float* b, const float* xt, int block,
+                              int m, int batch, int s0, int len) {
+  constexpr int kRows = O <= 11 ? 2 : 1;  // R x O weights + R x 4 + 1 <= 32 registers
+  int i = 0;
+  if constexpr (O > 11) {
+    for (; i + 4 <= m; i += 4) {
+      ProjectSmallForwardRowsBroadcast<O, 4>(y, w, b, xt, block, i, batch, s0, len);
     }
-    for (; i + kRows <= m; i += kRows) {
-      ProjectSmallForwardRows<O, kRows>(y, w, b, xt, kBlock, i, batch, s0, len);
-    }
-    for (; i < m; ++i) ProjectSmallForwardRows<O, 1>(y, w, b, xt, kBlock, i, batch, s0, len);
   }
+  for (; i + kRows <= m; i += kRows) {
+    ProjectSmallForwardRows<O, kRows>(y, w, b, xt, block, i, batch, s0, len);
+  }
+  for (; i < m; ++i) ProjectSmallForwardRows<O, 1>(y, w, b, xt, block, i, batch, s0, len);
 }
 
 // GCC vector shuffles (GCC 12's _mm512_shuffle_f32x4 and _mm512_permute_ps trip a false
@@ -369,6 +370,178 @@ void SmallDwBlock(float* dw, double* bias, const float* dy, int64_t ldy, const f
   }
 }
 
+#elif defined(BSAC_SMALL_KERNELS)
+// AVX2 + FMA (16 registers of 8 floats): the same kernels with tiles cut to 16 registers.
+
+// Lanes [0, rest) of 8 set (for maskload/maskstore).
+__m256i TailMask8(int rest) {
+  return _mm256_cmpgt_epi32(_mm256_set1_epi32(rest), _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7));
+}
+
+// Rows [i, i + R) of y for the transposed block, 16 samples at a time: the weights come as
+// broadcasts from memory, the 2 input vectors of a column are loaded once for the R rows (R = 6:
+// 12 accumulators + 2 inputs + 1 weight; 8 loads per 12 FMAs).
+template <int O, int R>
+void ProjectSmallForwardRows8(float* y, const float* w, const float* b, const float* xt,
+                              int block, int i, int batch, int s0, int len) {
+  for (int s = 0; s < len; s += 16) {
+    __m256 acc[R][2];
+    #pragma GCC unroll 8
+    for (int r = 0; r < R; ++r) {
+      acc[r][0] = acc[r][1] = b != nullptr ? _mm256_set1_ps(b[i + r]) : _mm256_setzero_ps();
+    }
+    #pragma GCC unroll 24
+    for (int j = 0; j < O; ++j) {
+      __m256 x0 = _mm256_load_ps(xt + j * block + s), x1 = _mm256_load_ps(xt + j * block + s + 8);
+      __asm__("" : "+x"(x0), "+x"(x1));  // one load for the R rows (see SmallDwTile8)
+      #pragma GCC unroll 8
+      for (int r = 0; r < R; ++r) {
+        const __m256 wv = _mm256_broadcast_ss(w + int64_t{i + r} * O + j);
+        acc[r][0] = _mm256_fmadd_ps(wv, x0, acc[r][0]);
+        acc[r][1] = _mm256_fmadd_ps(wv, x1, acc[r][1]);
+      }
+    }
+    #pragma GCC unroll 8
+    for (int r = 0; r < R; ++r) {
+      float* out = y + int64_t{i + r} * batch + s0 + s;
+      if (len - s >= 16) {
+        _mm256_storeu_ps(out, acc[r][0]);
+        _mm256_storeu_ps(out + 8, acc[r][1]);
+      } else {
+        _mm256_maskstore_ps(out, TailMask8(len - s), acc[r][0]);
+        _mm256_maskstore_ps(out + 8, TailMask8(len - s - 8), acc[r][1]);
+      }
+    }
+  }
+}
+
+constexpr int kForwardStep = 16;
+template <int O>
+void ProjectSmallForwardBlock(float* y, const float* w, const float* b, const float* xt, int block,
+                              int m, int batch, int s0, int len) {
+  int i = 0;
+  for (; i + 6 <= m; i += 6) ProjectSmallForwardRows8<O, 6>(y, w, b, xt, block, i, batch, s0, len);
+  for (; i < m; ++i) ProjectSmallForwardRows8<O, 1>(y, w, b, xt, block, i, batch, s0, len);
+}
+
+// Lane j of the result = the sum of the 8 lanes of v[j] (three rounds of hadd and a swap of
+// halves).
+inline __m256 LaneSums8(const __m256 (&v)[8]) {
+  const __m256 g0 = _mm256_hadd_ps(_mm256_hadd_ps(v[0], v[1]), _mm256_hadd_ps(v[2], v[3]));
+  const __m256 g1 = _mm256_hadd_ps(_mm256_hadd_ps(v[4], v[5]), _mm256_hadd_ps(v[6], v[7]));
+  return _mm256_add_ps(_mm256_permute2f128_ps(g0, g1, 0x20), _mm256_permute2f128_ps(g0, g1, 0x31));
+}
+
+// Blocks of 256 samples: 17 staged rows of the input (18 KB) stay in a 32 KB L1.
+constexpr int kDwBlock = 256, kDwStride = kDwBlock + 16;
+
+// Rows r < R of dy (row r at dy + r * ldy) and columns [J, J + C) of the O, over samples
+// [0, len): dw[r * O + J + j] += sum_s dy[r, s] xt[J + j, s], and with kBias
+// bias[8r .. 8r + 8) += the lane sums of dy's rows (in float over 128 samples, then double).
+// R x C accumulators along the samples; each dy vector feeds C FMAs, each input vector R.
+template <int O, int J, int C, int R, bool kBias>
+void SmallDwTile8(float* dw, double* bias, const float* dy, int64_t ldy, const float* xt,
+                  int len) {
+  static_assert(C >= 1 && C <= 8 && J + C <= O);
+  static_assert(R * C + R + 1 + (kBias ? R : 0) <= 16, "the tile must fit 16 registers");
+  __m256 acc[R][C];
+  #pragma GCC unroll 8
+  for (int r = 0; r < R; ++r) {
+    #pragma GCC unroll 8
+    for (int j = 0; j < C; ++j) acc[r][j] = _mm256_setzero_ps();
+  }
+  for (int s0 = 0; s0 < len; s0 += 128) {
+    __m256 part[R];
+    #pragma GCC unroll 8
+    for (int r = 0; r < R; ++r) part[r] = _mm256_setzero_ps();
+    const int end = std::min(len, s0 + 128);
+    const auto step = [&](int s, bool full, __m256i mask) __attribute__((always_inline)) {
+      __m256 d[R];
+      #pragma GCC unroll 8
+      for (int r = 0; r < R; ++r) {
+        d[r] = full ? _mm256_loadu_ps(dy + r * ldy + s) : _mm256_maskload_ps(dy + r * ldy + s, mask);
+        if constexpr (kBias) part[r] = _mm256_add_ps(part[r], d[r]);
+        if constexpr (J == 0) {
+          _mm_prefetch(reinterpret_cast<const char*>(dy + (r + R) * ldy + s), _MM_HINT_T0);
+        }
+      }
+      #pragma GCC unroll 8
+      for (int j = 0; j < C; ++j) {
+        const float* xp = xt + (J + j) * kDwStride + s;
+        __m256 xv = full ? _mm256_load_ps(xp) : _mm256_maskload_ps(xp, mask);
+        // One load for the R rows: GCC would fold it into each row's FMA.
+        if constexpr (R > 1) __asm__("" : "+x"(xv));
+        #pragma GCC unroll 8
+        for (int r = 0; r < R; ++r) acc[r][j] = _mm256_fmadd_ps(d[r], xv, acc[r][j]);
+      }
+    };
+    int s = s0;
+    for (; s + 8 <= end; s += 8) step(s, true, _mm256_setzero_si256());
+    if (s < end) step(s, false, TailMask8(end - s));
+    if constexpr (kBias) {
+      #pragma GCC unroll 8
+      for (int r = 0; r < R; ++r) {
+        double* l = bias + 8 * r;
+        _mm256_storeu_pd(l, _mm256_add_pd(_mm256_loadu_pd(l),
+                                          _mm256_cvtps_pd(_mm256_castps256_ps128(part[r]))));
+        _mm256_storeu_pd(l + 4, _mm256_add_pd(_mm256_loadu_pd(l + 4),
+                                              _mm256_cvtps_pd(_mm256_extractf128_ps(part[r], 1))));
+      }
+    }
+  }
+  #pragma GCC unroll 8
+  for (int r = 0; r < R; ++r) {
+    __m256 v[8];
+    #pragma GCC unroll 8
+    for (int j = 0; j < 8; ++j) v[j] = j < C ? acc[r][j] : _mm256_setzero_ps();
+    alignas(32) float sums[8];
+    _mm256_store_ps(sums, LaneSums8(v));
+    #pragma GCC unroll 8
+    for (int j = 0; j < C; ++j) dw[r * O + J + j] += sums[j];
+  }
+}
+
+// Columns [J, O) for R rows: the first tile (J = 0) with the bias sums and 5 columns, the rest
+// 6 at a time (2 rows: 2 x 6 accumulators + 2 dy + 1 input).
+template <int O, int J, int R, bool kBias>
+void SmallDwColumns8(float* dw, double* bias, const float* dy, int64_t ldy, const float* xt,
+                     int len) {
+  if constexpr (J < O) {
+    constexpr int C = std::min(J == 0 && kBias ? 5 : 6, O - J);
+    SmallDwTile8<O, J, C, R, kBias && J == 0>(dw, bias, dy, ldy, xt, len);
+    SmallDwColumns8<O, J + C, R, kBias>(dw, bias, dy, ldy, xt, len);
+  }
+}
+
+// dw[rows x O] += dy xt^T over samples [0, len), two rows at a time; bias as SmallDwTile8.
+template <int O, bool kBias>
+void SmallDwBlock(float* dw, double* bias, const float* dy, int64_t ldy, const float* xt,
+                  int rows, int len) {
+  int r = 0;
+  for (; r + 2 <= rows; r += 2) {
+    SmallDwColumns8<O, 0, 2, kBias>(dw + r * O, bias + 8 * r, dy + r * ldy, ldy, xt, len);
+  }
+  for (; r < rows; ++r) {
+    SmallDwColumns8<O, 0, 1, kBias>(dw + r * O, bias + 8 * r, dy + r * ldy, ldy, xt, len);
+  }
+}
+#endif
+
+#if defined(BSAC_SMALL_KERNELS)
+// y[i, s] = b[i] + sum_j w[i, j] obs[s, j], in blocks of 512 samples transposed on the stack.
+template <int O>
+void ProjectSmallForward(float* y, const float* w, const float* b, const float* obs, int m,
+                         int batch) {
+  constexpr int kBlock = 512;
+  alignas(64) float xt[O * kBlock];
+  for (int s0 = 0; s0 < batch; s0 += kBlock) {
+    const int len = std::min(kBlock, batch - s0);
+    const int padded = (len + kForwardStep - 1) / kForwardStep * kForwardStep;
+    TransposeBlock<O>(xt, kBlock, obs, s0, len, padded);
+    ProjectSmallForwardBlock<O>(y, w, b, xt, kBlock, m, batch, s0, len);
+  }
+}
+
 // dw[M x O] += dy x^T and db[M] += row sums of dy (db may be null), for K = O <= kSmallObs
 // inputs: x is either feature-major [O x B] (a dense layer's input) or, with `batch_major`,
 // observations [B x O]; either is staged kDwBlock samples at a time. Rows go 512 at a time, so
@@ -450,6 +623,25 @@ void AddRowSums(float* db, const float* dy, int n, int batch) {
     for (; s < batch; ++s) sum += row[s];
     db[i] += static_cast<float>(sum);
   }
+#elif defined(BSAC_SMALL_KERNELS)
+  // The same with 4 doubles per vector.
+  for (int i = 0; i < n; ++i) {
+    const float* row = dy + static_cast<ptrdiff_t>(i) * batch;
+    __m256d c0 = _mm256_setzero_pd(), c1 = c0, c2 = c0, c3 = c0;
+    int s = 0;
+    for (; s + 16 <= batch; s += 16) {
+      c0 = _mm256_add_pd(c0, _mm256_cvtps_pd(_mm_loadu_ps(row + s)));
+      c1 = _mm256_add_pd(c1, _mm256_cvtps_pd(_mm_loadu_ps(row + s + 4)));
+      c2 = _mm256_add_pd(c2, _mm256_cvtps_pd(_mm_loadu_ps(row + s + 8)));
+      c3 = _mm256_add_pd(c3, _mm256_cvtps_pd(_mm_loadu_ps(row + s + 12)));
+    }
+    for (; s + 4 <= batch; s += 4) c0 = _mm256_add_pd(c0, _mm256_cvtps_pd(_mm_loadu_ps(row + s)));
+    alignas(32) double lanes[4];
+    _mm256_store_pd(lanes, _mm256_add_pd(_mm256_add_pd(c0, c1), _mm256_add_pd(c2, c3)));
+    double sum = (lanes[0] + lanes[1]) + (lanes[2] + lanes[3]);
+    for (; s < batch; ++s) sum += row[s];
+    db[i] += static_cast<float>(sum);
+  }
 #else
   for (int i = 0; i < n; ++i) {
     db[i] += static_cast<float>(
@@ -471,7 +663,7 @@ void DenseForward(float* y, const float* w, const float* b, const float* x, int 
 void DenseBackward(float* dx, float* dw, float* db, const float* dy, const float* w,
                    const float* x, int n, int k, int batch, bool accumulate_dx) {
   // dw += dy x^T, db += row sums of dy
-#if defined(__AVX512F__)
+#if defined(BSAC_SMALL_KERNELS)
   if (k >= 1 && k <= kSmallObs && batch >= kSmallMinBatch) {
     kSmallBackward[k - 1](dw, db, dy, x, n, batch, /*batch_major=*/false);
   } else {
@@ -495,7 +687,7 @@ void DenseBackwardInput(float* dx, const float* dy, const float* w, int n, int k
 
 void StateProjectionForward(float* y, const float* w, const float* b, const float* obs, int m,
                             int o, int batch) {
-#if defined(__AVX512F__)
+#if defined(BSAC_SMALL_KERNELS)
   if (o >= 1 && o <= kSmallObs && batch >= kSmallMinBatch) {
     kSmallForward[o - 1](y, w, b, obs, m, batch);
     return;
@@ -509,7 +701,7 @@ void StateProjectionForward(float* y, const float* w, const float* b, const floa
 void StateProjectionBackward(float* dw, float* db, const float* dy, const float* obs, int m,
                              int o, int batch) {
   // dw += dy obs, db += row sums of dy
-#if defined(__AVX512F__)
+#if defined(BSAC_SMALL_KERNELS)
   if (o >= 1 && o <= kSmallObs && batch >= kSmallMinBatch) {
     kSmallBackward[o - 1](dw, db, dy, obs, m, batch, /*batch_major=*/true);
     return;
