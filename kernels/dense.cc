@@ -4,6 +4,8 @@
 
 #if defined(__AVX512F__) || (defined(__AVX2__) && defined(__FMA__))
 #include <immintrin.h>
+
+#include "kernels/avx2_util.h"
 // Register kernels for small inputs (AVX-512 or AVX2 + FMA); without them OpenBLAS takes all.
 #define BSAC_SMALL_KERNELS 1
 #endif
@@ -373,10 +375,8 @@ void SmallDwBlock(float* dw, double* bias, const float* dy, int64_t ldy, const f
 #elif defined(BSAC_SMALL_KERNELS)
 // AVX2 + FMA (16 registers of 8 floats): the same kernels with tiles cut to 16 registers.
 
-// Lanes [0, rest) of 8 set (for maskload/maskstore).
-__m256i TailMask8(int rest) {
-  return _mm256_cmpgt_epi32(_mm256_set1_epi32(rest), _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7));
-}
+using avx2::LaneSums;
+using avx2::TailMask;
 
 // Rows [i, i + R) of y for the transposed block, 16 samples at a time: the weights come as
 // broadcasts from memory, the 2 input vectors of a column are loaded once for the R rows (R = 6:
@@ -408,8 +408,8 @@ void ProjectSmallForwardRows8(float* y, const float* w, const float* b, const fl
         _mm256_storeu_ps(out, acc[r][0]);
         _mm256_storeu_ps(out + 8, acc[r][1]);
       } else {
-        _mm256_maskstore_ps(out, TailMask8(len - s), acc[r][0]);
-        _mm256_maskstore_ps(out + 8, TailMask8(len - s - 8), acc[r][1]);
+        _mm256_maskstore_ps(out, TailMask(len - s), acc[r][0]);
+        _mm256_maskstore_ps(out + 8, TailMask(len - s - 8), acc[r][1]);
       }
     }
   }
@@ -422,14 +422,6 @@ void ProjectSmallForwardBlock(float* y, const float* w, const float* b, const fl
   int i = 0;
   for (; i + 6 <= m; i += 6) ProjectSmallForwardRows8<O, 6>(y, w, b, xt, block, i, batch, s0, len);
   for (; i < m; ++i) ProjectSmallForwardRows8<O, 1>(y, w, b, xt, block, i, batch, s0, len);
-}
-
-// Lane j of the result = the sum of the 8 lanes of v[j] (three rounds of hadd and a swap of
-// halves).
-inline __m256 LaneSums8(const __m256 (&v)[8]) {
-  const __m256 g0 = _mm256_hadd_ps(_mm256_hadd_ps(v[0], v[1]), _mm256_hadd_ps(v[2], v[3]));
-  const __m256 g1 = _mm256_hadd_ps(_mm256_hadd_ps(v[4], v[5]), _mm256_hadd_ps(v[6], v[7]));
-  return _mm256_add_ps(_mm256_permute2f128_ps(g0, g1, 0x20), _mm256_permute2f128_ps(g0, g1, 0x31));
 }
 
 // Blocks of 256 samples: 17 staged rows of the input (18 KB) stay in a 32 KB L1.
@@ -477,7 +469,7 @@ void SmallDwTile8(float* dw, double* bias, const float* dy, int64_t ldy, const f
     };
     int s = s0;
     for (; s + 8 <= end; s += 8) step(s, true, _mm256_setzero_si256());
-    if (s < end) step(s, false, TailMask8(end - s));
+    if (s < end) step(s, false, TailMask(end - s));
     if constexpr (kBias) {
       #pragma GCC unroll 8
       for (int r = 0; r < R; ++r) {
@@ -495,7 +487,7 @@ void SmallDwTile8(float* dw, double* bias, const float* dy, int64_t ldy, const f
     #pragma GCC unroll 8
     for (int j = 0; j < 8; ++j) v[j] = j < C ? acc[r][j] : _mm256_setzero_ps();
     alignas(32) float sums[8];
-    _mm256_store_ps(sums, LaneSums8(v));
+    _mm256_store_ps(sums, LaneSums(v));
     #pragma GCC unroll 8
     for (int j = 0; j < C; ++j) dw[r * O + J + j] += sums[j];
   }

@@ -5,8 +5,12 @@
 
 #if defined(__AVX512F__)
 #include <immintrin.h>
+#elif defined(__AVX2__) && defined(__FMA__)
+#include "kernels/avx2_util.h"
+#define BSAC_AVX2_GEMV 1
 #endif
 
+#include <algorithm>
 #include <mutex>
 #include <utility>
 
@@ -235,6 +239,97 @@ void GemvRowsAvx512(int m, int k, float alpha, const float* a, int lda, const fl
     store(i, Sum(acc));
   }
 }
+#elif defined(BSAC_AVX2_GEMV)
+// Rows [i, i + R) of the batch-1 product over columns [0, k): row q's vectors at 16t go to
+// chain 0, at 16t + 8 to chain 1, a last whole vector to chain 0 and the masked tail to chain 1.
+template <int R, class Store>
+void GemvLongRowsAvx2(int i, int k, const float* a, int lda, const float* x, const Store& store) {
+  const float* r[R];
+  for (int q = 0; q < R; ++q) r[q] = a + static_cast<ptrdiff_t>(i + q) * lda;
+  __m256 c[R][2];
+  for (int q = 0; q < R; ++q) c[q][0] = c[q][1] = _mm256_setzero_ps();
+  int j = 0;
+  for (; j + 16 <= k; j += 16) {
+    __m256 x0 = _mm256_loadu_ps(x + j), x1 = _mm256_loadu_ps(x + j + 8);
+    if constexpr (R > 1) __asm__("" : "+x"(x0), "+x"(x1));  // one load for the R rows
+    for (int q = 0; q < R; ++q) {
+      c[q][0] = _mm256_fmadd_ps(_mm256_loadu_ps(r[q] + j), x0, c[q][0]);
+      c[q][1] = _mm256_fmadd_ps(_mm256_loadu_ps(r[q] + j + 8), x1, c[q][1]);
+    }
+  }
+  if (j + 8 <= k) {
+    __m256 x0 = _mm256_loadu_ps(x + j);
+    if constexpr (R > 1) __asm__("" : "+x"(x0));
+    for (int q = 0; q < R; ++q) c[q][0] = _mm256_fmadd_ps(_mm256_loadu_ps(r[q] + j), x0, c[q][0]);
+    j += 8;
+  }
+  if (j < k) {
+    const __m256i tail = avx2::TailMask(k - j);
+    __m256 x0 = _mm256_maskload_ps(x + j, tail);
+    if constexpr (R > 1) __asm__("" : "+x"(x0));
+    for (int q = 0; q < R; ++q) {
+      c[q][1] = _mm256_fmadd_ps(_mm256_maskload_ps(r[q] + j, tail), x0, c[q][1]);
+    }
+  }
+  if constexpr (R == 1) {
+    store(i, avx2::Sum(_mm256_add_ps(c[0][0], c[0][1])));
+  } else {
+    __m256 v[8];
+    for (int q = 0; q < 8; ++q) v[q] = q < R ? _mm256_add_ps(c[q][0], c[q][1]) : _mm256_setzero_ps();
+    alignas(32) float sums[8];
+    _mm256_store_ps(sums, avx2::LaneSums(v));
+    for (int q = 0; q < R; ++q) store(i + q, sums[q]);
+  }
+}
+
+// The batch-1 product on AVX2 (16 registers of 8 floats): y[i * incy] = alpha * (A x)[i] +
+// beta * y[i * incy] with x contiguous.
+void GemvRowsAvx2(int m, int k, float alpha, const float* a, int lda, const float* x, float beta,
+                  float* y, int incy) {
+  auto store = [&](int i, float dot) {
+    float& out = y[static_cast<ptrdiff_t>(i) * incy];
+    out = beta == 0.0f ? alpha * dot : alpha * dot + beta * out;
+  };
+  if (k >= 32) {
+    // Long rows: 4 rows at a time sharing the loads of x, 2 chains per row (10 loads per 8 FMAs:
+    // 1.5x one row with 4 chains, whose 2 loads per FMA were the limit on a Zen 3 core).
+    // Trailing x that is zero in whole blocks of 32 (Humanoid-v3's 84 zero contact forces) is
+    // not read: the skipped terms are exact zeros and the chains and their order those of the
+    // whole row, so the sums are the same bit for bit (finite weights).
+    int used = k;
+    while (used > 0 && x[used - 1] == 0.0f) --used;  // NaN != 0: counts as used
+    const int kk = used == k ? k : std::min(k, (used + 31) / 32 * 32);
+    int i = 0;
+    for (; i + 4 <= m; i += 4) GemvLongRowsAvx2<4>(i, kk, a, lda, x, store);
+    for (; i < m; ++i) GemvLongRowsAvx2<1>(i, kk, a, lda, x, store);
+    return;
+  }
+  // Short rows (the state projection's O = 11, 17; parent actions): x in registers (up to 4
+  // vectors), 8 rows at a time into one lane-sum tree.
+  const int nv = (k + 7) / 8;
+  __m256 xv[4];
+  for (int v = 0; v < 4; ++v) {
+    xv[v] = v < nv ? _mm256_maskload_ps(x + 8 * v, avx2::TailMask(k - 8 * v)) : _mm256_setzero_ps();
+  }
+  const __m256i last = avx2::TailMask(k - 8 * (nv - 1));
+  const auto row_dot = [&](const float* r) __attribute__((always_inline)) {
+    __m256 acc = _mm256_mul_ps(nv == 1 ? _mm256_maskload_ps(r, last) : _mm256_loadu_ps(r), xv[0]);
+    for (int v = 1; v < nv; ++v) {
+      const __m256 w = v + 1 < nv ? _mm256_loadu_ps(r + 8 * v) : _mm256_maskload_ps(r + 8 * v, last);
+      acc = _mm256_fmadd_ps(w, xv[v], acc);
+    }
+    return acc;
+  };
+  int i = 0;
+  for (; i + 8 <= m; i += 8) {
+    __m256 acc[8];
+    for (int q = 0; q < 8; ++q) acc[q] = row_dot(a + static_cast<ptrdiff_t>(i + q) * lda);
+    alignas(32) float sums[8];
+    _mm256_store_ps(sums, avx2::LaneSums(acc));
+    for (int q = 0; q < 8; ++q) store(i + q, sums[q]);
+  }
+  for (; i < m; ++i) store(i, avx2::Sum(row_dot(a + static_cast<ptrdiff_t>(i) * lda)));
+}
 #endif
 
 }  // namespace
@@ -249,6 +344,12 @@ void Gemm(Trans trans_a, Trans trans_b, int m, int n, int k, float alpha, const 
     const int incx = trans_b == Trans::kNo ? ldb : 1;
     if (trans_a == Trans::kNo && incx == 1) {
       GemvRowsAvx512(m, k, alpha, a, lda, b, beta, c, ldc);
+      return;
+    }
+#elif defined(BSAC_AVX2_GEMV)
+    const int incx = trans_b == Trans::kNo ? ldb : 1;
+    if (trans_a == Trans::kNo && incx == 1) {
+      GemvRowsAvx2(m, k, alpha, a, lda, b, beta, c, ldc);
       return;
     }
 #endif

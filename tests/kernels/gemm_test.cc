@@ -62,13 +62,21 @@ TEST(Gemm, BatchOneProductEqualsReferenceLoop) {
   }
 }
 
-// The batch-1 product does not read the weights of trailing all-zero vectors of x (Humanoid-v3's
-// 84 zeros): NaN weights there leave the result bit-identical to finite ones, and that result
-// is the reference loop's.
+// The batch-1 product does not read the weights of trailing zero inputs (Humanoid-v3's 84 zeros)
+// in whole vectors of 16 (AVX-512) or blocks of 32 (AVX2): NaN weights there leave the result
+// bit-identical to finite ones, and that result is the reference loop's.
 TEST(Gemm, BatchOneProductSkipsTheWeightsOfTrailingZeroInputs) {
 #if defined(__AVX512F__)
+  constexpr int kGranule = 16;
+#elif defined(__AVX2__) && defined(__FMA__)
+  constexpr int kGranule = 32;
+#else
+  constexpr int kGranule = 0;
+  GTEST_SKIP() << "the skip belongs to the AVX-512 and AVX2 batch-1 paths";
+#endif
   for (const int k : {64, 65, 256, 376, 384}) {
     for (const int zeros : {0, 1, 15, 16, 17, 84, k - 1, k}) {
+      if (zeros > k) continue;
       for (const float beta : {0.0f, 0.5f}) {
         const int m = 37, lda = k + 3, nonzero = k - zeros;
         auto a = RandomFloats(static_cast<int64_t>(m) * lda, 16);
@@ -82,8 +90,8 @@ TEST(Gemm, BatchOneProductSkipsTheWeightsOfTrailingZeroInputs) {
                       y_ref.data(), 1);
         EXPECT_LE(WorstRatio(y.data(), y_ref.data(), m, 2e-6 * k, 1e-6), 1.0)
             << "k " << k << " zeros " << zeros << " beta " << beta;
-        // Columns from the first all-zero vector of 16 on are never read.
-        const int first_skipped = std::min(k, (nonzero + 15) / 16 * 16);
+        // Columns from the first all-zero granule on are never read.
+        const int first_skipped = std::min(k, (nonzero + kGranule - 1) / kGranule * kGranule);
         for (int i = 0; i < m; ++i) {
           std::fill(a.begin() + static_cast<int64_t>(i) * lda + first_skipped,
                     a.begin() + static_cast<int64_t>(i) * lda + k,
@@ -96,9 +104,6 @@ TEST(Gemm, BatchOneProductSkipsTheWeightsOfTrailingZeroInputs) {
       }
     }
   }
-#else
-  GTEST_SKIP() << "the skip belongs to the AVX-512 batch-1 path";
-#endif
 }
 
 TEST(Gemm, BetaZeroOverwrites) {

@@ -1,0 +1,29 @@
+// AVX2 helpers shared by the kernels' .cc files (internal: include only where __AVX2__ and
+// __FMA__ are defined).
+#pragma once
+
+#include <immintrin.h>
+
+namespace bsac::kernels::avx2 {
+
+// Lanes [0, rest) set, for maskload and maskstore (none for rest <= 0, all for rest >= 8).
+inline __m256i TailMask(int rest) {
+  return _mm256_cmpgt_epi32(_mm256_set1_epi32(rest), _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7));
+}
+
+// The sum of the 8 lanes.
+inline float Sum(__m256 v) {
+  __m128 q = _mm_add_ps(_mm256_castps256_ps128(v), _mm256_extractf128_ps(v, 1));
+  q = _mm_add_ps(q, _mm_movehl_ps(q, q));
+  return _mm_cvtss_f32(_mm_add_ss(q, _mm_movehdup_ps(q)));
+}
+
+// Lane j of the result = the sum of the 8 lanes of v[j] (three rounds of hadd and a swap of
+// halves).
+inline __m256 LaneSums(const __m256 (&v)[8]) {
+  const __m256 g0 = _mm256_hadd_ps(_mm256_hadd_ps(v[0], v[1]), _mm256_hadd_ps(v[2], v[3]));
+  const __m256 g1 = _mm256_hadd_ps(_mm256_hadd_ps(v[4], v[5]), _mm256_hadd_ps(v[6], v[7]));
+  return _mm256_add_ps(_mm256_permute2f128_ps(g0, g1, 0x20), _mm256_permute2f128_ps(g0, g1, 0x31));
+}
+
+}  // namespace bsac::kernels::avx2
