@@ -72,10 +72,12 @@ double ThreadCpuSeconds() {
   return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
 }
 
-// Best of several ~20 ms trials, in GFLOP/s of CPU time (as the benchmark rows are timed).
+// Best of 32 trials of ~20 ms (on AVX-512; ~40 on AVX2), in GFLOP/s of CPU time (as the
+// benchmark rows are timed). Fewer trials read 0.8 of the peak at times on a shared host (12
+// trials: 79 against 95-100 GFLOP/s on a Zen 3 core), and every peak_frac of the run with it.
 double MeasureFmaPeakGflopsImpl() {
   constexpr int64_t kIterations = int64_t{1} << 23;
-  constexpr int kTrials = 12;
+  constexpr int kTrials = 32;
   FmaChainsImpl(kIterations);  // warm up: clocks and caches.
   double best = 0.0;
   for (int t = 0; t < kTrials; ++t) {

@@ -39,6 +39,12 @@ bool XsmmGemm(Trans trans_a, Trans trans_b, int m, int n, int k, float alpha, co
       (beta != 0.0f && beta != 1.0f)) {
     return false;
   }
+#if !defined(__AVX512F__)
+  // On AVX2 LIBXSMM's kernels lead only for thin products: OpenBLAS takes those with m, k >= 64
+  // from 64 samples on (Zen 3 core, GFLOP/s OpenBLAS against LIBXSMM: 256 x 256 x 128 78 / 62,
+  // its A^T B 78 / 50; LIBXSMM ahead at n = 32, 95 / 69, at m = 6, 62 / 23, at k = 14, 78 / 37).
+  if (n > 32 && m >= 64 && k >= 64) return false;
+#endif
   const int flags = trans_a == Trans::kYes ? LIBXSMM_GEMM_FLAG_TRANS_B : LIBXSMM_GEMM_FLAG_NONE;
   const int prefetch = LIBXSMM_PREFETCH_NONE;
   const libxsmm_blasint lda_x = ldb, ldb_x = lda, ldc_x = ldc;
