@@ -384,7 +384,11 @@ using avx2::TailMask;
 template <int O, int R>
 void ProjectSmallForwardRows8(float* y, const float* w, const float* b, const float* xt,
                               int block, int i, int batch, int s0, int len) {
+  const float* wi = w + int64_t{i} * O;
   for (int s = 0; s < len; s += 16) {
+    // The weights at constant offsets from one register: without this GCC hoists the R x O
+    // addresses out of the loop and spills them, one more load per broadcast.
+    __asm__("" : "+r"(wi));
     __m256 acc[R][2];
     #pragma GCC unroll 8
     for (int r = 0; r < R; ++r) {
@@ -396,7 +400,7 @@ void ProjectSmallForwardRows8(float* y, const float* w, const float* b, const fl
       __asm__("" : "+x"(x0), "+x"(x1));  // one load for the R rows (see SmallDwTile8)
       #pragma GCC unroll 8
       for (int r = 0; r < R; ++r) {
-        const __m256 wv = _mm256_broadcast_ss(w + int64_t{i + r} * O + j);
+        const __m256 wv = _mm256_broadcast_ss(wi + r * O + j);
         acc[r][0] = _mm256_fmadd_ps(wv, x0, acc[r][0]);
         acc[r][1] = _mm256_fmadd_ps(wv, x1, acc[r][1]);
       }
@@ -616,8 +620,13 @@ void AddRowSums(float* db, const float* dy, int n, int batch) {
     db[i] += static_cast<float>(sum);
   }
 #elif defined(BSAC_SMALL_KERNELS)
-  // The same with 4 doubles per vector.
-  for (int i = 0; i < n; ++i) {
+  // The same with 4 doubles per vector (short rows, as at batch 1, in a plain double loop).
+  for (int i = 0; i < n && batch < 16; ++i) {
+    double sum = 0.0;
+    for (int s = 0; s < batch; ++s) sum += dy[static_cast<ptrdiff_t>(i) * batch + s];
+    db[i] += static_cast<float>(sum);
+  }
+  for (int i = 0; i < n && batch >= 16; ++i) {
     const float* row = dy + static_cast<ptrdiff_t>(i) * batch;
     __m256d c0 = _mm256_setzero_pd(), c1 = c0, c2 = c0, c3 = c0;
     int s = 0;
