@@ -43,7 +43,21 @@ double ProcessCpuSeconds() {
   return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
 }
 
-double g_peak_gflops = 0.0;  // Set in main before any benchmark runs.
+// The ruler of peak_frac: the highest FMA peak reading so far (32 trials at startup, 4 after
+// every run of a row). A startup reading taken while the shared host was busy would otherwise
+// inflate every peak_frac of the run (79 against 95-100 GFLOP/s seen on a Zen 3 core).
+double g_peak_gflops = 0.0;
+
+void RefreshPeak() {
+  constexpr int64_t kIterations = int64_t{1} << 21;  // ~4-5 ms
+  for (int t = 0; t < 4; ++t) {
+    const double start = ProcessCpuSeconds();
+    FmaChains(kIterations);
+    const double seconds = ProcessCpuSeconds() - start;
+    g_peak_gflops =
+        std::max(g_peak_gflops, FmaFlopsPerIteration() * kIterations / seconds * 1e-9);
+  }
+}
 
 // ---------------------------------------------------------------------------------------------
 // Shared helpers.
@@ -100,6 +114,8 @@ bool FirstRun(const std::string& key) {
 
 // Counters of one row: `flops` per iteration, `samples` batch columns per iteration.
 void Report(benchmark::State& state, double flops, int64_t samples) {
+  RefreshPeak();
+  state.counters["peak_gflops"] = g_peak_gflops;
   const auto iters = static_cast<double>(state.iterations());
   state.counters["GFLOPS"] = benchmark::Counter(flops * iters * 1e-9, benchmark::Counter::kIsRate);
   state.counters["peak_frac"] =
