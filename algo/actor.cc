@@ -8,6 +8,7 @@
 
 #include "kernels/activation.h"
 #include "kernels/dense.h"
+#include "kernels/gemm.h"
 #include "kernels/rng.h"
 
 namespace bsac::algo {
@@ -149,6 +150,7 @@ void DagActor::PrepareWorkspace(Workspace& ws, int batch, int tasks) const {
   for (auto* v : {&ws.pre_tanh, &ws.seg_action, &ws.action, &ws.dseg_action}) v->assign(a * b, 0.0f);
   ws.node_log_prob.assign(size_t(spec_.num_nodes()) * b, 0.0f);
   ws.parent_in.assign(std::max<size_t>(1, max_parent_) * b * std::max(1, tasks), 0.0f);
+  ws.split_h0.assign(tasks > 1 ? size_t(config_.hidden) * b * tasks : 0, 0.0f);
   ws.dparent_in.assign(std::max<size_t>(1, max_parent_) * b, 0.0f);
 }
 
@@ -161,26 +163,37 @@ void DagActor::SegmentsToJoint(float* joint, const float* seg, int batch) const 
   }
 }
 
-void DagActor::ForwardNode(const float* params, int k, const float* noise, float* parent_in,
-                           Workspace& ws) const {
-  const int b = ws.batch, h = config_.hidden, i = order_[k];
-  const int64_t hb = int64_t{h} * b, begin = k * hb;
-  const Node& n = nodes_[i];
+void DagActor::NodeInput(const float* params, int k, float* parent_in, float* z,
+                         const Workspace& ws) const {
+  const int b = ws.batch, h = config_.hidden;
+  const Node& n = nodes_[order_[k]];
   if (n.parent_size > 0) {
     for (int r = 0; r < n.parent_size; ++r) {
       std::copy_n(ws.seg_action.data() + n.parent_rows[r] * b, b, parent_in + r * b);
     }
     // Z0_n += W_parents,n * (parent actions)
-    kernels::DenseForward(ws.h0.data() + begin, params + n.w_parent, nullptr, parent_in, h,
-                          n.parent_size, b, /*accumulate=*/true);
+    kernels::DenseForward(z, params + n.w_parent, nullptr, parent_in, h, n.parent_size, b,
+                          /*accumulate=*/true);
   }
-  kernels::ReluForward(ws.h0.data() + begin, ws.h0.data() + begin, hb);
-  kernels::DenseForward(ws.h1.data() + begin, params + n.w1, params + n.b1, ws.h0.data() + begin,
-                        h, h, b);
-  kernels::ReluForward(ws.h1.data() + begin, ws.h1.data() + begin, hb);
+  kernels::ReluForward(z, z, int64_t{h} * b);
+}
+
+void DagActor::NodeHidden(const float* params, int k, const float* z, int r0, int r1,
+                          Workspace& ws) const {
+  const int b = ws.batch, h = config_.hidden;
+  const Node& n = nodes_[order_[k]];
+  float* out = ws.h1.data() + (int64_t{k} * h + r0) * b;
+  kernels::DenseForward(out, params + n.w1 + int64_t{r0} * h, params + n.b1 + r0, z, r1 - r0, h,
+                        b);
+  kernels::ReluForward(out, out, int64_t{r1 - r0} * b);
+}
+
+void DagActor::NodeHead(const float* params, int k, const float* noise, Workspace& ws) const {
+  const int b = ws.batch, h = config_.hidden, i = order_[k];
+  const Node& n = nodes_[i];
   float* mean = ws.head.data() + 2 * n.seg_row * b;
-  kernels::DenseForward(mean, params + n.w_head, params + n.b_head, ws.h1.data() + begin,
-                        2 * n.actions, h, b);
+  kernels::DenseForward(mean, params + n.w_head, params + n.b_head,
+                        ws.h1.data() + int64_t{k} * h * b, 2 * n.actions, h, b);
   float* log_prob = ws.node_log_prob.data() + k * b;
   kernels::TanhGaussianForward(ws.seg_action.data() + n.seg_row * b,
                                ws.pre_tanh.data() + n.seg_row * b, log_prob, mean,
@@ -189,6 +202,15 @@ void DagActor::ForwardNode(const float* params, int k, const float* noise, float
                                config_.log_std);
   // log p of the env action center + scale * a: minus log|scale| per dimension.
   for (int s = 0; s < b; ++s) log_prob[s] -= seg_log_scale_[i];
+}
+
+void DagActor::ForwardNode(const float* params, int k, const float* noise, float* parent_in,
+                           Workspace& ws) const {
+  const int h = config_.hidden;
+  float* z = ws.h0.data() + int64_t{k} * h * ws.batch;
+  NodeInput(params, k, parent_in, z, ws);
+  NodeHidden(params, k, z, 0, h, ws);
+  NodeHead(params, k, noise, ws);
 }
 
 // (The nodes of a depth are contiguous in the arena -- Bind checks it -- so one node at a time
@@ -250,43 +272,91 @@ DagActor::SplitPlan DagActor::PlanSplit(int tasks) const {
 
 void DagActor::ForwardSplit(const float* params, const float* obs, const float* noise,
                             Workspace& ws, const SplitPlan& plan, const TaskRunner& run) const {
-  const int b = ws.batch, tasks = plan.tasks;
+  const int b = ws.batch, tasks = plan.tasks, h = config_.hidden;
   const size_t stride = std::max<size_t>(1, max_parent_) * b, phases = plan.nodes.size();
-  if (ws.parent_in.size() < stride * tasks) {
+  if (ws.parent_in.size() < stride * tasks ||
+      (tasks > 1 && ws.split_h0.size() < size_t(h) * b * tasks)) {
     throw std::logic_error("DagActor::ForwardSplit: workspace prepared for fewer tasks");
   }
-  // One task list per (phase, task): 0 = open, 1 = taken, 2 = done.
-  constexpr size_t kMaxLists = 256;
-  if (phases * tasks > kMaxLists) {
+  // The steps: a planned phase (whole nodes), or for a deeper depth of one node at batch 1 its
+  // hidden rows over all tasks (kRows) and then its head (kHead, on task 0). Phase 0 stays whole:
+  // there the other nodes' projection rows keep the tasks busy, and splitting its node cost
+  // more in barriers than it saved (walker2d-5p 27 -> 36 us on Zen 3).
+  enum class Kind : uint8_t { kPhase, kRows, kHead };
+  struct Step {
+    Kind kind;
+    uint8_t phase;
+  };
+  constexpr size_t kMaxSteps = 64, kMaxLists = 256;
+  std::array<Step, kMaxSteps> steps;
+  size_t count = 0;
+  const bool rows_split = tasks > 1 && b == 1 && h % 16 == 0 &&
+                          kernels::BatchOneRowsAreIndependent();
+  size_t phase = 0;
+  for (; phase < phases && phase < 256 && count + 2 <= kMaxSteps; ++phase) {
+    const auto p = static_cast<uint8_t>(phase);
+    if (rows_split && phase > 0 && depths_[phase].count == 1) {
+      steps[count++] = {Kind::kRows, p};
+      steps[count++] = {Kind::kHead, p};
+    } else {
+      steps[count++] = {Kind::kPhase, p};
+    }
+  }
+  if (phase < phases || count * tasks > kMaxLists) {
     Forward(params, obs, noise, ws);
     return;
   }
+  // Rows [r0, r1) of a split hidden layer for task t: 16-row blocks shared out in order.
+  const auto rows_of = [&](int t) {
+    const int blocks = h / 16;
+    return std::pair<int, int>{16 * (blocks * t / tasks), 16 * (blocks * (t + 1) / tasks)};
+  };
   std::array<std::atomic<int>, kMaxLists> state;
-  for (size_t i = 0; i < phases * tasks; ++i) state[i].store(0, std::memory_order_relaxed);
-  const auto run_list = [&](size_t phase, int t) {
-    if (phase == 0) {
-      for (const auto& [r0, r1] : plan.rows[t]) {
-        kernels::StateProjectionForward(ws.h0.data() + int64_t{r0} * b,
-                                        params + w_state_ + int64_t{r0} * obs_size_,
-                                        params + b_state_ + r0, obs, r1 - r0, obs_size_, b);
+  for (size_t i = 0; i < count * tasks; ++i) state[i].store(0, std::memory_order_relaxed);
+  const auto run_list = [&](const Step& step, int t) {
+    const int k = depths_[step.phase].first;
+    switch (step.kind) {
+      case Kind::kPhase:
+        if (step.phase == 0) {
+          for (const auto& [r0, r1] : plan.rows[t]) {
+            kernels::StateProjectionForward(ws.h0.data() + int64_t{r0} * b,
+                                            params + w_state_ + int64_t{r0} * obs_size_,
+                                            params + b_state_ + r0, obs, r1 - r0, obs_size_, b);
+          }
+        }
+        for (int node : plan.nodes[step.phase][t]) {
+          ForwardNode(params, node, noise, ws.parent_in.data() + t * stride, ws);
+        }
+        break;
+      case Kind::kRows: {
+        // This task's copy of the layer input (the projection rows are read, not changed).
+        float* z = ws.split_h0.data() + size_t(t) * h;
+        std::copy_n(ws.h0.data() + int64_t{k} * h, h, z);
+        NodeInput(params, k, ws.parent_in.data() + t * stride, z, ws);
+        const auto [r0, r1] = rows_of(t);
+        if (r0 < r1) NodeHidden(params, k, z, r0, r1, ws);
+        break;
       }
-    }
-    for (int k : plan.nodes[phase][t]) {
-      ForwardNode(params, k, noise, ws.parent_in.data() + t * stride, ws);
+      case Kind::kHead:
+        if (t == 0) {
+          std::copy_n(ws.split_h0.data(), h, ws.h0.data() + int64_t{k} * h);  // as Forward leaves it
+          NodeHead(params, k, noise, ws);
+        }
+        break;
     }
   };
-  // All phases in one parallel region (a region per phase cost ~10 us: the worker came back
-  // late). Each task runs its own list of a phase, then any list nobody has taken (a task that
+  // All steps in one parallel region (a region per phase cost ~10 us: the worker came back
+  // late). Each task runs its own list of a step, then any list nobody has taken (a task that
   // has not started yet), then waits for the lists still running; so a missing worker degrades
   // to the serial order instead of blocking. Which thread runs a list never changes its result.
   run(tasks, [&](int self) {
-    for (size_t phase = 0; phase < phases; ++phase) {
-      std::atomic<int>* lists = state.data() + phase * tasks;
+    for (size_t s = 0; s < count; ++s) {
+      std::atomic<int>* lists = state.data() + s * tasks;
       for (int i = 0; i < tasks; ++i) {
         const int t = (self + i) % tasks;
         int open = 0;
         if (lists[t].compare_exchange_strong(open, 1, std::memory_order_acquire)) {
-          run_list(phase, t);
+          run_list(steps[s], t);
           lists[t].store(2, std::memory_order_release);
         }
       }

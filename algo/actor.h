@@ -39,7 +39,8 @@ class DagActor {
     std::vector<float> head;                   // [2A x B], node segments of 2 A_n rows
     std::vector<float> pre_tanh, seg_action;   // [A x B], node segments
     std::vector<float> node_log_prob;          // [m x B], evaluation order
-    std::vector<float> parent_in;              // [max P x B]
+    std::vector<float> parent_in;              // [max P x B] per ForwardSplit task
+    std::vector<float> split_h0;               // [H x B] per ForwardSplit task
     std::vector<float> action;                 // [A x B], joint, env index order
     // Gradients.
     std::vector<float> dh0, dh1;               // [m*H x B]
@@ -85,8 +86,11 @@ class DagActor {
   // Forward with the work of each phase spread over plan.tasks tasks, all phases in one call of
   // `run` (tasks wait for each other between phases, and run any list no task has started, so a
   // runner that runs the tasks one after the other still finishes); the workspace must be
-  // prepared for that many tasks. The result equals Forward's bit for bit: every output row is
-  // computed by the same kernel call on the same inputs, only maybe by another thread.
+  // prepared for that many tasks. At batch 1 a depth after the first with one node (a chain
+  // such as hopper-3p) splits that node's hidden layer by rows instead: each task forms the
+  // layer's input itself, computes its rows (multiples of 16), and one task then runs the head. The result equals
+  // Forward's bit for bit: every output row is computed by the same kernel on the same inputs,
+  // only maybe by another thread.
   void ForwardSplit(const float* params, const float* obs, const float* noise, Workspace& ws,
                     const SplitPlan& plan, const TaskRunner& run) const;
 
@@ -123,6 +127,11 @@ class DagActor {
   // of the first layer, hidden layers, head, tanh-Gaussian. parent_in: [max P x B] scratch.
   void ForwardNode(const float* params, int k, const float* noise, float* parent_in,
                    Workspace& ws) const;
+  // Its parts: z[H x B] (holding the node's state projection) += the parents' part, then ReLU;
+  // rows [r0, r1) of the hidden layer from z into ws.h1; the head and tanh-Gaussian from ws.h1.
+  void NodeInput(const float* params, int k, float* parent_in, float* z, const Workspace& ws) const;
+  void NodeHidden(const float* params, int k, const float* z, int r0, int r1, Workspace& ws) const;
+  void NodeHead(const float* params, int k, const float* noise, Workspace& ws) const;
   // Floats of weights ForwardNode(k) reads.
   double NodeWeights(int k) const;
 

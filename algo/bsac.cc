@@ -2,6 +2,7 @@
 
 #include <oneapi/tbb/parallel_for.h>
 #include <oneapi/tbb/task_arena.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
@@ -392,13 +393,27 @@ UpdateStats BsacLearner::Update(const ReplayBatch& batch, uint64_t update_index,
   return stats;
 }
 
+int64_t BsacLearner::SplitActWeights() {
+  // Within one L2 a whole actor is faster on one core (hopper-3p's 0.8 MB on a Zen 5 core with
+  // 1 MB: 8.4 us, 11.7 split); beyond it each core reads its share from its own L2
+  // (bench/README.md).
+  static const int64_t floats = [] {
+    const long l2 = sysconf(_SC_LEVEL2_CACHE_SIZE);
+    return (l2 > 0 ? int64_t{l2} : int64_t{1} << 20) / 4;
+  }();
+  return floats;
+}
+
 void BsacLearner::Act(const float* obs, int count, bool deterministic, uint64_t stream,
                       float* action) {
   const int a = actor_.action_size();
   if (act_ws_.batch != count) {
     const int threads = arena_->arena.max_concurrency();
     act_plan_ = actor_.PlanSplit(
-        count == 1 && threads > 1 && actor_params_.size() >= kSplitActWeights ? threads : 1);
+        count == 1 && threads > 1 &&
+                static_cast<int64_t>(actor_params_.size()) >= SplitActWeights()
+            ? threads
+            : 1);
     actor_.PrepareWorkspace(act_ws_, count, act_plan_.tasks);
     act_noise_.assign(size_t(a) * count, 0.0f);
   }

@@ -387,6 +387,14 @@ void GemmReference(Trans trans_a, Trans trans_b, int m, int n, int k, float alph
   }
 }
 
+bool BatchOneRowsAreIndependent() {
+#if defined(__AVX512F__) || defined(BSAC_AVX2_GEMV)
+  return true;
+#else
+  return false;
+#endif
+}
+
 const char* BlasCoreName() { return openblas_get_corename(); }
 
 }  // namespace bsac::kernels

@@ -129,7 +129,8 @@ INSTANTIATE_TEST_SUITE_P(Presets, ActorPresets,
 
 // ForwardSplit against Forward, bit for bit, whichever thread runs which list: tasks on their own
 // threads, and tasks run one after the other in reverse order (a worker that starts late finds
-// its lists done by the others).
+// its lists done by the others). At batch 1 the one-node depths after the first (hopper-3p's
+// knee and ankle) split their hidden rows, with 3 tasks unevenly (32 rows: 0, 16, 16).
 TEST_P(ActorPresets, ForwardSplitEqualsForwardBitForBit) {
   const auto [preset, action_size] = GetParam();
   for (const int batch : {1, 3}) {
@@ -154,6 +155,7 @@ TEST_P(ActorPresets, ForwardSplitEqualsForwardBitForBit) {
         EXPECT_EQ(split.action, ws.action) << preset << " tasks " << tasks;
         EXPECT_EQ(split.node_log_prob, ws.node_log_prob) << preset << " tasks " << tasks;
         EXPECT_EQ(split.h1, ws.h1) << preset << " tasks " << tasks;
+        EXPECT_EQ(split.h0, ws.h0) << preset << " tasks " << tasks;
       }
     }
     DagActor::Workspace small;
