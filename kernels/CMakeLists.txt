@@ -2,8 +2,8 @@
 # Data flow: ParamArena (values, grads) -> Dense/StateProjection/activations/TanhGaussian
 #            forward -> losses -> backward (grads +=) -> Adam.Step -> PolyakUpdate.
 # Depends on Eigen (element-wise work, the interface), LIBXSMM (products of shard-sized batches),
-# OpenBLAS's SGEMM (the other products; the pthread build held to one thread) and, with AVX-512,
-# glibc's vector math library libmvec (the tanh-Gaussian head's exp, expm1 and log).
+# OpenBLAS's SGEMM (the other products; the pthread build held to one thread) and, with AVX-512
+# or AVX2, glibc's vector math library libmvec (the tanh-Gaussian head's exp, expm1 and log).
 add_library(kernels STATIC
   activation.cc
   adam.cc
