@@ -285,7 +285,7 @@ void DagActor::ForwardSplit(const float* params, const float* obs, const float* 
   enum class Kind : uint8_t { kPhase, kRows, kHead };
   struct Step {
     Kind kind;
-    uint8_t phase;
+    size_t phase;
   };
   constexpr size_t kMaxSteps = 64, kMaxLists = 256;
   std::array<Step, kMaxSteps> steps;
@@ -293,13 +293,12 @@ void DagActor::ForwardSplit(const float* params, const float* obs, const float* 
   const bool rows_split = tasks > 1 && b == 1 && h % 16 == 0 &&
                           kernels::BatchOneRowsAreIndependent();
   size_t phase = 0;
-  for (; phase < phases && phase < 256 && count + 2 <= kMaxSteps; ++phase) {
-    const auto p = static_cast<uint8_t>(phase);
+  for (; phase < phases && count + 2 <= kMaxSteps; ++phase) {
     if (rows_split && phase > 0 && depths_[phase].count == 1) {
-      steps[count++] = {Kind::kRows, p};
-      steps[count++] = {Kind::kHead, p};
+      steps[count++] = {Kind::kRows, phase};
+      steps[count++] = {Kind::kHead, phase};
     } else {
-      steps[count++] = {Kind::kPhase, p};
+      steps[count++] = {Kind::kPhase, phase};
     }
   }
   if (phase < phases || count * tasks > kMaxLists) {

@@ -655,13 +655,16 @@ void AddRowSums(float* db, const float* dy, int n, int batch) {
     db[i] += static_cast<float>(sum);
   }
 #elif defined(BSAC_SMALL_KERNELS)
-  // The same with 4 doubles per vector (short rows, as at batch 1, in a plain double loop).
-  for (int i = 0; i < n && batch < 16; ++i) {
-    double sum = 0.0;
-    for (int s = 0; s < batch; ++s) sum += dy[static_cast<ptrdiff_t>(i) * batch + s];
-    db[i] += static_cast<float>(sum);
+  // The same with 4 doubles per vector; short rows (as at batch 1) in a plain double loop.
+  if (batch < 16) {
+    for (int i = 0; i < n; ++i) {
+      double sum = 0.0;
+      for (int s = 0; s < batch; ++s) sum += dy[static_cast<ptrdiff_t>(i) * batch + s];
+      db[i] += static_cast<float>(sum);
+    }
+    return;
   }
-  for (int i = 0; i < n && batch >= 16; ++i) {
+  for (int i = 0; i < n; ++i) {
     const float* row = dy + static_cast<ptrdiff_t>(i) * batch;
     __m256d c0 = _mm256_setzero_pd(), c1 = c0, c2 = c0, c3 = c0;
     int s = 0;

@@ -41,7 +41,7 @@ bool XsmmGemm(Trans trans_a, Trans trans_b, int m, int n, int k, float alpha, co
   }
 #if !defined(__AVX512F__)
   // On AVX2 LIBXSMM's kernels lead only for thin products: OpenBLAS takes those with m, k >= 64
-  // from 64 samples on (Zen 3 core, GFLOP/s OpenBLAS against LIBXSMM: 256 x 256 x 128 78 / 62,
+  // above 32 samples (Zen 3 core, GFLOP/s OpenBLAS against LIBXSMM: 256 x 256 x 128 78 / 62,
   // its A^T B 78 / 50; LIBXSMM ahead at n = 32, 95 / 69, at m = 6, 62 / 23, at k = 14, 78 / 37).
   if (n > 32 && m >= 64 && k >= 64) return false;
 #endif
