@@ -14,6 +14,9 @@
 namespace bsac::algo {
 namespace {
 
+// Floats rounded up to whole 64-byte lines (per-task parts of ForwardSplit's scratch).
+size_t WholeLines(size_t floats) { return (floats + 15) / 16 * 16; }
+
 // Fills a tensor with U(-bound, bound) from its own stream, bound = 1 / sqrt(fan_in).
 void UniformInit(kernels::ParamArena& arena, int index, int fan_in, uint64_t seed) {
   const auto& view = arena.views()[index];
@@ -149,8 +152,10 @@ void DagActor::PrepareWorkspace(Workspace& ws, int batch, int tasks) const {
   for (auto* v : {&ws.head, &ws.dhead}) v->assign(2 * a * b, 0.0f);
   for (auto* v : {&ws.pre_tanh, &ws.seg_action, &ws.action, &ws.dseg_action}) v->assign(a * b, 0.0f);
   ws.node_log_prob.assign(size_t(spec_.num_nodes()) * b, 0.0f);
-  ws.parent_in.assign(std::max<size_t>(1, max_parent_) * b * std::max(1, tasks), 0.0f);
+  ws.parent_in.assign(WholeLines(std::max<size_t>(1, max_parent_) * b) * std::max(1, tasks), 0.0f);
   ws.split_h0.assign(tasks > 1 ? size_t(config_.hidden) * b * tasks : 0, 0.0f);
+  ws.split_out.assign(tasks > 1 ? WholeLines((4 * a + spec_.num_nodes()) * b) * (tasks - 1) : 0,
+                      0.0f);
   ws.dparent_in.assign(std::max<size_t>(1, max_parent_) * b, 0.0f);
 }
 
@@ -163,19 +168,25 @@ void DagActor::SegmentsToJoint(float* joint, const float* seg, int batch) const 
   }
 }
 
-void DagActor::NodeInput(const float* params, int k, float* parent_in, float* z,
-                         const Workspace& ws) const {
-  const int b = ws.batch, h = config_.hidden;
+void DagActor::NodeInput(const float* params, int k, const float* seg_action, float* parent_in,
+                         float* z, int b) const {
+  const int h = config_.hidden;
   const Node& n = nodes_[order_[k]];
   if (n.parent_size > 0) {
     for (int r = 0; r < n.parent_size; ++r) {
-      std::copy_n(ws.seg_action.data() + n.parent_rows[r] * b, b, parent_in + r * b);
+      std::copy_n(seg_action + n.parent_rows[r] * b, b, parent_in + r * b);
     }
     // Z0_n += W_parents,n * (parent actions)
     kernels::DenseForward(z, params + n.w_parent, nullptr, parent_in, h, n.parent_size, b,
                           /*accumulate=*/true);
   }
   kernels::ReluForward(z, z, int64_t{h} * b);
+}
+
+void DagActor::NodeProject(const float* params, int k, const float* obs, float* z, int b) const {
+  const int h = config_.hidden;
+  kernels::StateProjectionForward(z, params + w_state_ + int64_t{k} * h * obs_size_,
+                                  params + b_state_ + int64_t{k} * h, obs, h, obs_size_, b);
 }
 
 void DagActor::NodeHidden(const float* params, int k, const float* z, int r0, int r1,
@@ -188,29 +199,33 @@ void DagActor::NodeHidden(const float* params, int k, const float* z, int r0, in
   kernels::ReluForward(out, out, int64_t{r1 - r0} * b);
 }
 
-void DagActor::NodeHead(const float* params, int k, const float* noise, Workspace& ws) const {
-  const int b = ws.batch, h = config_.hidden, i = order_[k];
+void DagActor::NodeHead(const float* params, int k, const float* noise, const float* h1,
+                        const HeadOut& out, int b) const {
+  const int h = config_.hidden, i = order_[k];
   const Node& n = nodes_[i];
-  float* mean = ws.head.data() + 2 * n.seg_row * b;
-  kernels::DenseForward(mean, params + n.w_head, params + n.b_head,
-                        ws.h1.data() + int64_t{k} * h * b, 2 * n.actions, h, b);
-  float* log_prob = ws.node_log_prob.data() + k * b;
-  kernels::TanhGaussianForward(ws.seg_action.data() + n.seg_row * b,
-                               ws.pre_tanh.data() + n.seg_row * b, log_prob, mean,
-                               mean + n.actions * b,
+  float* mean = out.head + 2 * n.seg_row * b;
+  kernels::DenseForward(mean, params + n.w_head, params + n.b_head, h1 + int64_t{k} * h * b,
+                        2 * n.actions, h, b);
+  float* log_prob = out.log_prob + k * b;
+  kernels::TanhGaussianForward(out.seg_action + n.seg_row * b, out.pre_tanh + n.seg_row * b,
+                               log_prob, mean, mean + n.actions * b,
                                noise == nullptr ? nullptr : noise + n.seg_row * b, n.actions, b,
                                config_.log_std);
   // log p of the env action center + scale * a: minus log|scale| per dimension.
   for (int s = 0; s < b; ++s) log_prob[s] -= seg_log_scale_[i];
 }
 
+DagActor::HeadOut DagActor::WorkspaceOut(Workspace& ws) {
+  return {ws.head.data(), ws.pre_tanh.data(), ws.seg_action.data(), ws.node_log_prob.data()};
+}
+
 void DagActor::ForwardNode(const float* params, int k, const float* noise, float* parent_in,
                            Workspace& ws) const {
   const int h = config_.hidden;
   float* z = ws.h0.data() + int64_t{k} * h * ws.batch;
-  NodeInput(params, k, parent_in, z, ws);
+  NodeInput(params, k, ws.seg_action.data(), parent_in, z, ws.batch);
   NodeHidden(params, k, z, 0, h, ws);
-  NodeHead(params, k, noise, ws);
+  NodeHead(params, k, noise, ws.h1.data(), WorkspaceOut(ws), ws.batch);
 }
 
 // (The nodes of a depth are contiguous in the arena -- Bind checks it -- so one node at a time
@@ -272,16 +287,25 @@ DagActor::SplitPlan DagActor::PlanSplit(int tasks) const {
 
 void DagActor::ForwardSplit(const float* params, const float* obs, const float* noise,
                             Workspace& ws, const SplitPlan& plan, const TaskRunner& run) const {
-  const int b = ws.batch, tasks = plan.tasks, h = config_.hidden;
-  const size_t stride = std::max<size_t>(1, max_parent_) * b, phases = plan.nodes.size();
+  const int b = ws.batch, tasks = plan.tasks, h = config_.hidden, m = spec_.num_nodes();
+  const size_t stride = WholeLines(std::max<size_t>(1, max_parent_) * b),
+               phases = plan.nodes.size();
+  const size_t a = static_cast<size_t>(spec_.action_size()),
+               out_size = WholeLines((4 * a + m) * b);
   if (ws.parent_in.size() < stride * tasks ||
-      (tasks > 1 && ws.split_h0.size() < size_t(h) * b * tasks)) {
+      (tasks > 1 && (ws.split_h0.size() < size_t(h) * b * tasks ||
+                     ws.split_out.size() < out_size * (tasks - 1)))) {
     throw std::logic_error("DagActor::ForwardSplit: workspace prepared for fewer tasks");
   }
-  // The steps: a planned phase (whole nodes), or for a deeper depth of one node at batch 1 its
-  // hidden rows over all tasks (kRows) and then its head (kHead, on task 0). Phase 0 stays whole:
-  // there the other nodes' projection rows keep the tasks busy, and splitting its node cost
-  // more in barriers than it saved (walker2d-5p 27 -> 36 us on Zen 3).
+  // The steps. kPhase: the planned whole nodes of one depth. kRows (batch 1, a depth of one
+  // node): every task computes its share of the node's hidden rows, from its own copy of the
+  // layer input; the node's head then runs on every task at the start of the next kRows step,
+  // each into its own outputs (task 0's are the workspace), so a chain such as hopper-3p waits
+  // once per node. kHead: that head on task 0 alone, before a kPhase step or at the end.
+  // With a small observation ("lazy": its projection rows cost at most a quarter of a hidden
+  // layer) each node projects its own rows where it runs, so no phase waits for a projection
+  // step, and a single root splits its rows too; else phase 0 runs the projection rows of the
+  // plan with the depth-0 nodes whole (humanoid's 1.5 MB projection keeps both tasks busy).
   enum class Kind : uint8_t { kPhase, kRows, kHead };
   struct Step {
     Kind kind;
@@ -292,14 +316,20 @@ void DagActor::ForwardSplit(const float* params, const float* obs, const float* 
   size_t count = 0;
   const bool rows_split = tasks > 1 && b == 1 && h % 16 == 0 &&
                           kernels::BatchOneRowsAreIndependent();
+  const bool lazy = rows_split && obs_size_ * 4 <= h;
   size_t phase = 0;
   for (; phase < phases && count + 2 <= kMaxSteps; ++phase) {
-    if (rows_split && phase > 0 && depths_[phase].count == 1) {
-      steps[count++] = {Kind::kRows, phase};
-      steps[count++] = {Kind::kHead, phase};
-    } else {
-      steps[count++] = {Kind::kPhase, phase};
+    const bool rows = rows_split && (phase > 0 || lazy) && depths_[phase].count == 1;
+    if (!rows && count > 0 && steps[count - 1].kind == Kind::kRows) {
+      const size_t pending = steps[count - 1].phase;
+      steps[count++] = {Kind::kHead, pending};
     }
+    steps[count++] = {rows ? Kind::kRows : Kind::kPhase, phase};
+  }
+  if (phase == phases && count > 0 && steps[count - 1].kind == Kind::kRows) {
+    const size_t pending = steps[count - 1].phase;
+    if (count < kMaxSteps) steps[count++] = {Kind::kHead, pending};
+    else phase = 0;  // no room: fall back below
   }
   if (phase < phases || count * tasks > kMaxLists) {
     Forward(params, obs, noise, ws);
@@ -310,13 +340,28 @@ void DagActor::ForwardSplit(const float* params, const float* obs, const float* 
     const int blocks = h / 16;
     return std::pair<int, int>{16 * (blocks * t / tasks), 16 * (blocks * (t + 1) / tasks)};
   };
+  // Task t's head outputs: the workspace for task 0, else its own arrays of the same layout.
+  const HeadOut ws_out = WorkspaceOut(ws);
+  const auto out_of = [&](int t) {
+    if (t == 0) return ws_out;
+    float* base = ws.split_out.data() + (t - 1) * out_size;
+    return HeadOut{base, base + 2 * a * b, base + 3 * a * b, base + 4 * a * b};
+  };
+  // The head of kRows node k for task t, and for task 0 the node's layer input back into ws.h0
+  // (as Forward leaves it).
+  const auto finish_rows = [&](int k, int t) {
+    if (t == 0) std::copy_n(ws.split_h0.data(), h, ws.h0.data() + int64_t{k} * h);
+    NodeHead(params, k, noise, ws.h1.data(), out_of(t), b);
+  };
   std::array<std::atomic<int>, kMaxLists> state;
   for (size_t i = 0; i < count * tasks; ++i) state[i].store(0, std::memory_order_relaxed);
-  const auto run_list = [&](const Step& step, int t) {
+  const auto run_list = [&](size_t s, int t) {
+    const Step& step = steps[s];
     const int k = depths_[step.phase].first;
+    float* parent_in = ws.parent_in.data() + t * stride;
     switch (step.kind) {
       case Kind::kPhase:
-        if (step.phase == 0) {
+        if (step.phase == 0 && !lazy) {
           for (const auto& [r0, r1] : plan.rows[t]) {
             kernels::StateProjectionForward(ws.h0.data() + int64_t{r0} * b,
                                             params + w_state_ + int64_t{r0} * obs_size_,
@@ -324,23 +369,27 @@ void DagActor::ForwardSplit(const float* params, const float* obs, const float* 
           }
         }
         for (int node : plan.nodes[step.phase][t]) {
-          ForwardNode(params, node, noise, ws.parent_in.data() + t * stride, ws);
+          if (lazy) NodeProject(params, node, obs, ws.h0.data() + int64_t{node} * h * b, b);
+          ForwardNode(params, node, noise, parent_in, ws);
         }
         break;
       case Kind::kRows: {
-        // This task's copy of the layer input (the projection rows are read, not changed).
+        const HeadOut out = out_of(t);
+        if (s > 0 && steps[s - 1].kind == Kind::kRows) {
+          finish_rows(depths_[steps[s - 1].phase].first, t);
+        } else if (t > 0) {
+          std::copy_n(ws.seg_action.data(), a, out.seg_action);  // complete after a barrier
+        }
         float* z = ws.split_h0.data() + size_t(t) * h;
-        std::copy_n(ws.h0.data() + int64_t{k} * h, h, z);
-        NodeInput(params, k, ws.parent_in.data() + t * stride, z, ws);
+        if (lazy) NodeProject(params, k, obs, z, b);
+        else std::copy_n(ws.h0.data() + int64_t{k} * h, h, z);  // read, not changed
+        NodeInput(params, k, out.seg_action, parent_in, z, b);
         const auto [r0, r1] = rows_of(t);
         if (r0 < r1) NodeHidden(params, k, z, r0, r1, ws);
         break;
       }
       case Kind::kHead:
-        if (t == 0) {
-          std::copy_n(ws.split_h0.data(), h, ws.h0.data() + int64_t{k} * h);  // as Forward leaves it
-          NodeHead(params, k, noise, ws);
-        }
+        if (t == 0) finish_rows(k, 0);
         break;
     }
   };
@@ -355,7 +404,7 @@ void DagActor::ForwardSplit(const float* params, const float* obs, const float* 
         const int t = (self + i) % tasks;
         int open = 0;
         if (lists[t].compare_exchange_strong(open, 1, std::memory_order_acquire)) {
-          run_list(steps[s], t);
+          run_list(s, t);
           lists[t].store(2, std::memory_order_release);
         }
       }

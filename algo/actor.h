@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "algo/bsn.h"
+#include "kernels/aligned.h"
 #include "kernels/param_arena.h"
 #include "kernels/tanh_gaussian.h"
 
@@ -35,18 +36,20 @@ class DagActor {
     int batch = 0;
     // Hidden layers 0 and 1, [m*H x B] each, activated in place (h = ReLU(z) over z); their
     // gradients below likewise (dh becomes dz).
-    std::vector<float> h0, h1;
-    std::vector<float> head;                   // [2A x B], node segments of 2 A_n rows
-    std::vector<float> pre_tanh, seg_action;   // [A x B], node segments
-    std::vector<float> node_log_prob;          // [m x B], evaluation order
-    std::vector<float> parent_in;              // [max P x B] per ForwardSplit task
-    std::vector<float> split_h0;               // [H x B] per ForwardSplit task
-    std::vector<float> action;                 // [A x B], joint, env index order
+    kernels::AlignedFloats h0, h1;
+    kernels::AlignedFloats head;                   // [2A x B], node segments of 2 A_n rows
+    kernels::AlignedFloats pre_tanh, seg_action;   // [A x B], node segments
+    kernels::AlignedFloats node_log_prob;          // [m x B], evaluation order
+    // Per-task scratch of ForwardSplit, each task's part on its own cache lines.
+    kernels::AlignedFloats parent_in;              // [max P x B] per ForwardSplit task
+    kernels::AlignedFloats split_h0;               // [H x B] per ForwardSplit task
+    kernels::AlignedFloats split_out;              // head outputs of ForwardSplit tasks 1, 2, ...
+    kernels::AlignedFloats action;                 // [A x B], joint, env index order
     // Gradients.
-    std::vector<float> dh0, dh1;               // [m*H x B]
-    std::vector<float> dhead;                  // [2A x B]
-    std::vector<float> dseg_action;            // [A x B], node segments
-    std::vector<float> dparent_in;             // [max P x B]
+    kernels::AlignedFloats dh0, dh1;               // [m*H x B]
+    kernels::AlignedFloats dhead;                  // [2A x B]
+    kernels::AlignedFloats dseg_action;            // [A x B], node segments
+    kernels::AlignedFloats dparent_in;             // [max P x B]
   };
 
   DagActor() = default;
@@ -86,11 +89,13 @@ class DagActor {
   // Forward with the work of each phase spread over plan.tasks tasks, all phases in one call of
   // `run` (tasks wait for each other between phases, and run any list no task has started, so a
   // runner that runs the tasks one after the other still finishes); the workspace must be
-  // prepared for that many tasks. At batch 1 a depth after the first with one node (a chain
-  // such as hopper-3p) splits that node's hidden layer by rows instead: each task forms the
-  // layer's input itself, computes its rows (multiples of 16), and one task then runs the head. The result equals
-  // Forward's bit for bit: every output row is computed by the same kernel on the same inputs,
-  // only maybe by another thread.
+  // prepared for that many tasks. At batch 1 a depth with one node (a chain such as hopper-3p)
+  // splits that node's hidden layer by rows instead: each task forms the layer's input itself
+  // and computes its rows (multiples of 16), then every task runs the node's head for itself,
+  // so the chain waits once per node. With an observation of at most H / 4 floats each node
+  // projects its own rows (phase 0 has no projection step, and a single root splits too). The
+  // result equals Forward's bit for bit: every output row is computed by the same kernel on the
+  // same inputs, only maybe by another thread.
   void ForwardSplit(const float* params, const float* obs, const float* noise, Workspace& ws,
                     const SplitPlan& plan, const TaskRunner& run) const;
 
@@ -123,15 +128,28 @@ class DagActor {
     // Offsets into the arena (floats).
     int64_t w_parent = -1, w1 = 0, b1 = 0, w_head = 0, b_head = 0;
   };
+  // Where a node's head writes, in node-segment layout: [2A x B] mean and log-std, [A x B]
+  // pre-tanh and action, [m x B] log-probs by evaluation position. WorkspaceOut: ws's own.
+  struct HeadOut {
+    float* head;
+    float* pre_tanh;
+    float* seg_action;
+    float* log_prob;
+  };
+  static HeadOut WorkspaceOut(Workspace& ws);
   // Everything of the node at evaluation position k after its state projection: parents' part
   // of the first layer, hidden layers, head, tanh-Gaussian. parent_in: [max P x B] scratch.
   void ForwardNode(const float* params, int k, const float* noise, float* parent_in,
                    Workspace& ws) const;
-  // Its parts: z[H x B] (holding the node's state projection) += the parents' part, then ReLU;
-  // rows [r0, r1) of the hidden layer from z into ws.h1; the head and tanh-Gaussian from ws.h1.
-  void NodeInput(const float* params, int k, float* parent_in, float* z, const Workspace& ws) const;
+  // Its parts: z[H x B] = the node's rows of the state projection; z += the parents' part (their
+  // actions read from seg_action), then ReLU; rows [r0, r1) of the hidden layer from z into
+  // ws.h1; the head and tanh-Gaussian from h1 into `out`.
+  void NodeProject(const float* params, int k, const float* obs, float* z, int b) const;
+  void NodeInput(const float* params, int k, const float* seg_action, float* parent_in, float* z,
+                 int b) const;
   void NodeHidden(const float* params, int k, const float* z, int r0, int r1, Workspace& ws) const;
-  void NodeHead(const float* params, int k, const float* noise, Workspace& ws) const;
+  void NodeHead(const float* params, int k, const float* noise, const float* h1,
+                const HeadOut& out, int b) const;
   // Floats of weights ForwardNode(k) reads.
   double NodeWeights(int k) const;
 

@@ -26,6 +26,7 @@
 #include <vector>
 
 #include "kernels/activation.h"
+#include "kernels/aligned.h"
 #include "kernels/dense.h"
 #include "kernels/fma_peak.h"
 #include "kernels/gemm.h"
@@ -63,20 +64,7 @@ void RefreshPeak() {
 // Shared helpers.
 
 // 64-byte aligned storage, as ParamArena gives every view: vector loads never split lines.
-template <typename T>
-struct AlignedAllocator {
-  using value_type = T;
-  AlignedAllocator() = default;
-  template <typename U>
-  explicit AlignedAllocator(const AlignedAllocator<U>&) {}
-  T* allocate(size_t n) {
-    const size_t bytes = (n * sizeof(T) + 63) / 64 * 64;
-    return static_cast<T*>(std::aligned_alloc(64, bytes == 0 ? 64 : bytes));
-  }
-  void deallocate(T* p, size_t) { std::free(p); }
-  bool operator==(const AlignedAllocator&) const { return true; }
-};
-using Floats = std::vector<float, AlignedAllocator<float>>;
+using Floats = kernels::AlignedFloats;
 
 Floats Random(int64_t n, uint32_t seed, float lo = -1.0f, float hi = 1.0f) {
   std::mt19937 gen(seed);

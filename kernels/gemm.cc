@@ -11,6 +11,7 @@
 #endif
 
 #include <algorithm>
+#include <cmath>
 #include <mutex>
 #include <utility>
 
@@ -248,8 +249,11 @@ void GemvRowsAvx512(int m, int k, float alpha, const float* a, int lda, const fl
 #elif defined(BSAC_AVX2_GEMV)
 // Rows [i, i + R) of the batch-1 product over columns [0, k): row q's vectors at 16t go to
 // chain 0, at 16t + 8 to chain 1, a last whole vector to chain 0 and the masked tail to chain 1.
+// (Always inlined: as a call per 4 rows the 256 x 256 product ran 20% slower.)
 template <int R, class Store>
-void GemvLongRowsAvx2(int i, int k, const float* a, int lda, const float* x, const Store& store) {
+__attribute__((always_inline)) inline void GemvLongRowsAvx2(int i, int k, const float* a,
+                                                            int lda, const float* x,
+                                                            const Store& store) {
   const float* r[R];
   for (int q = 0; q < R; ++q) r[q] = a + static_cast<ptrdiff_t>(i + q) * lda;
   __m256 c[R][2];
@@ -288,6 +292,59 @@ void GemvLongRowsAvx2(int i, int k, const float* a, int lda, const float* x, con
   }
 }
 
+// Batch-1 rows of k <= 8 NV floats: x in NV registers, 8 rows at a time into one lane-sum tree
+// (row i's sum: its vectors in order, then the 8 lanes by LaneSums), the rows left over one at a
+// time in the same order. Templated on NV so that the row loop unrolls: the general loop with
+// a run-time count spent ~12 cycles a row (768 x 11 in 2.9 us).
+template <int NV>
+void GemvShortRowsAvx2(int m, int k, float alpha, const float* a, int lda, const float* x,
+                       float beta, float* y, int incy) {
+  __m256 xv[NV];
+  const __m256i last = avx2::TailMask(k - 8 * (NV - 1));
+  for (int v = 0; v < NV; ++v) {
+    xv[v] = v + 1 < NV ? _mm256_loadu_ps(x + 8 * v) : _mm256_maskload_ps(x + 8 * v, last);
+  }
+  const auto row_dot = [&](const float* r) __attribute__((always_inline)) {
+    __m256 acc = _mm256_mul_ps(NV == 1 ? _mm256_maskload_ps(r, last) : _mm256_loadu_ps(r), xv[0]);
+    for (int v = 1; v < NV; ++v) {
+      const __m256 w = v + 1 < NV ? _mm256_loadu_ps(r + 8 * v) : _mm256_maskload_ps(r + 8 * v, last);
+      acc = _mm256_fmadd_ps(w, xv[v], acc);
+    }
+    return acc;
+  };
+  const __m256 va = _mm256_set1_ps(alpha), vb = _mm256_set1_ps(beta);
+  int i = 0;
+  for (; i + 8 <= m; i += 8) {
+    __m256 acc[8];
+    for (int q = 0; q < 8; ++q) acc[q] = row_dot(a + static_cast<ptrdiff_t>(i + q) * lda);
+    __m256 sums = _mm256_mul_ps(va, avx2::LaneSums(acc));
+    if (incy == 1) {
+      if (beta != 0.0f) sums = _mm256_fmadd_ps(vb, _mm256_loadu_ps(y + i), sums);
+      _mm256_storeu_ps(y + i, sums);
+    } else {
+      alignas(32) float lanes[8];
+      _mm256_store_ps(lanes, sums);
+      for (int q = 0; q < 8; ++q) {
+        float& out = y[static_cast<ptrdiff_t>(i + q) * incy];
+        out = beta == 0.0f ? lanes[q] : std::fma(beta, out, lanes[q]);
+      }
+    }
+  }
+  for (; i < m; ++i) {
+    const float dot = alpha * avx2::Sum(row_dot(a + static_cast<ptrdiff_t>(i) * lda));
+    float& out = y[static_cast<ptrdiff_t>(i) * incy];
+    out = beta == 0.0f ? dot : std::fma(beta, out, dot);
+  }
+}
+
+template <int... NV>
+void ShortRowsTable(int m, int k, float alpha, const float* a, int lda, const float* x,
+                    float beta, float* y, int incy, std::integer_sequence<int, NV...>) {
+  const int nv = (k + 7) / 8;
+  ((NV + 1 == nv ? (GemvShortRowsAvx2<NV + 1>(m, k, alpha, a, lda, x, beta, y, incy), 0) : 0),
+   ...);
+}
+
 // The batch-1 product on AVX2 (16 registers of 8 floats): y[i * incy] = alpha * (A x)[i] +
 // beta * y[i * incy] with x contiguous.
 void GemvRowsAvx2(int m, int k, float alpha, const float* a, int lda, const float* x, float beta,
@@ -310,31 +367,31 @@ void GemvRowsAvx2(int m, int k, float alpha, const float* a, int lda, const floa
     for (; i < m; ++i) GemvLongRowsAvx2<1>(i, kk, a, lda, x, store);
     return;
   }
-  // Short rows (the state projection's O = 11, 17; parent actions): x in registers (up to 4
-  // vectors), 8 rows at a time into one lane-sum tree.
-  const int nv = (k + 7) / 8;
-  __m256 xv[4];
-  for (int v = 0; v < 4; ++v) {
-    xv[v] = v < nv ? _mm256_maskload_ps(x + 8 * v, avx2::TailMask(k - 8 * v)) : _mm256_setzero_ps();
+  if (k == 0) {
+    for (int i = 0; i < m; ++i) store(i, 0.0f);
+    return;
   }
-  const __m256i last = avx2::TailMask(k - 8 * (nv - 1));
-  const auto row_dot = [&](const float* r) __attribute__((always_inline)) {
-    __m256 acc = _mm256_mul_ps(nv == 1 ? _mm256_maskload_ps(r, last) : _mm256_loadu_ps(r), xv[0]);
-    for (int v = 1; v < nv; ++v) {
-      const __m256 w = v + 1 < nv ? _mm256_loadu_ps(r + 8 * v) : _mm256_maskload_ps(r + 8 * v, last);
-      acc = _mm256_fmadd_ps(w, xv[v], acc);
+  if (k == 1) {
+    // One column (a parent's single action): y = alpha a x0 + beta y, 8 rows per vector when
+    // the column is contiguous (10x the lane-sum path below for 256 rows).
+    const __m256 va = _mm256_set1_ps(alpha), vb = _mm256_set1_ps(beta), vx = _mm256_set1_ps(x[0]);
+    int i = 0;
+    if (lda == 1 && incy == 1) {
+      for (; i + 8 <= m; i += 8) {
+        __m256 v = _mm256_mul_ps(va, _mm256_mul_ps(_mm256_loadu_ps(a + i), vx));
+        if (beta != 0.0f) v = _mm256_fmadd_ps(vb, _mm256_loadu_ps(y + i), v);
+        _mm256_storeu_ps(y + i, v);
+      }
     }
-    return acc;
-  };
-  int i = 0;
-  for (; i + 8 <= m; i += 8) {
-    __m256 acc[8];
-    for (int q = 0; q < 8; ++q) acc[q] = row_dot(a + static_cast<ptrdiff_t>(i + q) * lda);
-    alignas(32) float sums[8];
-    _mm256_store_ps(sums, avx2::LaneSums(acc));
-    for (int q = 0; q < 8; ++q) store(i + q, sums[q]);
+    for (; i < m; ++i) {
+      const float dot = alpha * (a[static_cast<ptrdiff_t>(i) * lda] * x[0]);
+      float& out = y[static_cast<ptrdiff_t>(i) * incy];
+      out = beta == 0.0f ? dot : std::fma(beta, out, dot);
+    }
+    return;
   }
-  for (; i < m; ++i) store(i, avx2::Sum(row_dot(a + static_cast<ptrdiff_t>(i) * lda)));
+  // Short rows (the state projection's O = 11, 17; parent actions): x in registers.
+  ShortRowsTable(m, k, alpha, a, lda, x, beta, y, incy, std::make_integer_sequence<int, 4>());
 }
 #endif
 

@@ -1,5 +1,7 @@
 #include "kernels/param_arena.h"
 
+#include <sys/mman.h>
+
 #include <cstdlib>
 #include <cstring>
 #include <stdexcept>
@@ -9,12 +11,24 @@ namespace {
 
 constexpr int64_t kAlignFloats = 16;  // 64 bytes
 
+// Arenas of kHugeMin bytes or more start on a 2 MB boundary, are rounded up to whole 2 MB and
+// are marked for transparent huge pages (Linux's default "madvise" mode grants them only on
+// request). A batch-1 actor forward streams every weight once; on 4 KB pages its 0.8-3.3 MB
+// cost a TLB miss every 4 KB and, where physical pages collide in the L2's sets, evictions (a
+// Zen 3 core read 3 x 128 KB of rows in 5.7 us on huge pages against 7.2 us).
+constexpr size_t kHugePage = size_t{2} << 20, kHugeMin = size_t{256} << 10;
+
 float* AllocateZeroed(int64_t n) {
-  const size_t bytes = static_cast<size_t>((n + kAlignFloats - 1) / kAlignFloats * kAlignFloats) *
-                       sizeof(float);
-  auto* p = static_cast<float*>(std::aligned_alloc(64, bytes == 0 ? 64 : bytes));
+  size_t bytes = static_cast<size_t>((n + kAlignFloats - 1) / kAlignFloats * kAlignFloats) *
+                 sizeof(float);
+  if (bytes == 0) bytes = 64;
+  const bool huge = bytes >= kHugeMin;
+  if (huge) bytes = (bytes + kHugePage - 1) / kHugePage * kHugePage;
+  auto* p = static_cast<float*>(std::aligned_alloc(huge ? kHugePage : 64, bytes));
   if (p == nullptr) throw std::bad_alloc();
-  std::memset(p, 0, bytes == 0 ? 64 : bytes);
+  // Advice only: where huge pages are off or exhausted the arena stays on small pages.
+  if (huge) madvise(p, bytes, MADV_HUGEPAGE);
+  std::memset(p, 0, bytes);
   return p;
 }
 

@@ -5,6 +5,7 @@
 #include <functional>
 #include <stdexcept>
 #include <thread>
+#include <utility>
 
 #include "tests/algo/reference_nets.h"
 #include "tests/support/numeric.h"
@@ -26,9 +27,12 @@ struct Fixture {
   std::vector<double> noise_env;        // [B][A] in env order
   Fixture(const std::string& preset, int action_size, int obs_size, int batch_size,
           int hidden = 16)
-      : actor(MakeBsnPreset(preset, action_size), obs_size, std::vector<float>(action_size, 1.0f),
+      : Fixture(MakeBsnPreset(preset, action_size), obs_size, batch_size, hidden) {}
+  Fixture(BsnSpec spec, int obs_size, int batch_size, int hidden)
+      : actor(spec, obs_size, std::vector<float>(spec.action_size(), 1.0f),
               ActorConfig{hidden, {}}),
         batch(batch_size) {
+    const int action_size = spec.action_size();
     actor.Declare(arena, "actor/");
     arena.Allocate();
     actor.Bind(arena, "actor/");
@@ -127,42 +131,73 @@ INSTANTIATE_TEST_SUITE_P(Presets, ActorPresets,
                                            std::make_tuple("humanoid-9p", 17),
                                            std::make_tuple("sac", 4)));
 
+// ForwardSplit with 2 and 3 tasks, on threads and in reverse order, against Forward's `ws`.
+void ExpectSplitEqualsForward(Fixture& f, const DagActor::Workspace& ws, const std::string& what) {
+  const DagActor::TaskRunner threads = [](int tasks, const std::function<void(int)>& fn) {
+    std::vector<std::thread> pool;
+    for (int t = 0; t < tasks; ++t) pool.emplace_back(fn, t);
+    for (auto& th : pool) th.join();
+  };
+  const DagActor::TaskRunner reversed = [](int tasks, const std::function<void(int)>& fn) {
+    for (int t = tasks - 1; t >= 0; --t) fn(t);
+  };
+  for (const int tasks : {2, 3}) {
+    for (const auto* run : {&threads, &reversed}) {
+      DagActor::Workspace split;
+      f.actor.PrepareWorkspace(split, f.batch, tasks);
+      f.actor.ForwardSplit(f.arena.data(), f.obs.data(), f.noise_seg.data(), split,
+                           f.actor.PlanSplit(tasks), *run);
+      EXPECT_EQ(split.action, ws.action) << what << " tasks " << tasks;
+      EXPECT_EQ(split.node_log_prob, ws.node_log_prob) << what << " tasks " << tasks;
+      EXPECT_EQ(split.h1, ws.h1) << what << " tasks " << tasks;
+      EXPECT_EQ(split.h0, ws.h0) << what << " tasks " << tasks;
+      EXPECT_EQ(split.head, ws.head) << what << " tasks " << tasks;
+      EXPECT_EQ(split.pre_tanh, ws.pre_tanh) << what << " tasks " << tasks;
+    }
+  }
+}
+
 // ForwardSplit against Forward, bit for bit, whichever thread runs which list: tasks on their own
 // threads, and tasks run one after the other in reverse order (a worker that starts late finds
-// its lists done by the others). At batch 1 the one-node depths after the first (hopper-3p's
-// knee and ankle) split their hidden rows, with 3 tasks unevenly (32 rows: 0, 16, 16).
+// its lists done by the others). At batch 1 the one-node depths (hopper-3p's knee and ankle;
+// with the 7-float observation, at most H / 4, also a single root) split their hidden rows,
+// with 3 tasks unevenly (32 rows: 0, 16, 16), and every task runs their heads for itself.
 TEST_P(ActorPresets, ForwardSplitEqualsForwardBitForBit) {
   const auto [preset, action_size] = GetParam();
-  for (const int batch : {1, 3}) {
-    Fixture f(preset, action_size, 37, batch, 32);
+  for (const auto& [batch, obs_size] : {std::pair{1, 37}, std::pair{1, 7}, std::pair{3, 37}}) {
+    SCOPED_TRACE(::testing::Message() << "batch " << batch << " obs " << obs_size);
+    Fixture f(preset, action_size, obs_size, batch, 32);
     DagActor::Workspace ws;
     f.actor.PrepareWorkspace(ws, batch);
     f.actor.Forward(f.arena.data(), f.obs.data(), f.noise_seg.data(), ws);
-    const DagActor::TaskRunner threads = [](int tasks, const std::function<void(int)>& fn) {
-      std::vector<std::thread> pool;
-      for (int t = 0; t < tasks; ++t) pool.emplace_back(fn, t);
-      for (auto& th : pool) th.join();
-    };
+    ExpectSplitEqualsForward(f, ws, preset);
+    DagActor::Workspace small;
+    f.actor.PrepareWorkspace(small, batch, 1);
     const DagActor::TaskRunner reversed = [](int tasks, const std::function<void(int)>& fn) {
       for (int t = tasks - 1; t >= 0; --t) fn(t);
     };
-    for (const int tasks : {2, 3}) {
-      for (const auto* run : {&threads, &reversed}) {
-        DagActor::Workspace split;
-        f.actor.PrepareWorkspace(split, batch, tasks);
-        f.actor.ForwardSplit(f.arena.data(), f.obs.data(), f.noise_seg.data(), split,
-                             f.actor.PlanSplit(tasks), *run);
-        EXPECT_EQ(split.action, ws.action) << preset << " tasks " << tasks;
-        EXPECT_EQ(split.node_log_prob, ws.node_log_prob) << preset << " tasks " << tasks;
-        EXPECT_EQ(split.h1, ws.h1) << preset << " tasks " << tasks;
-        EXPECT_EQ(split.h0, ws.h0) << preset << " tasks " << tasks;
-      }
-    }
-    DagActor::Workspace small;
-    f.actor.PrepareWorkspace(small, batch, 1);
     EXPECT_THROW(f.actor.ForwardSplit(f.arena.data(), f.obs.data(), nullptr, small,
                                       f.actor.PlanSplit(2), reversed),
                  std::logic_error);
+  }
+}
+
+// A one-node depth after a wider one (a join of two branches): its tasks take the parents'
+// actions from the workspace the wide depth filled, then split the join's rows.
+TEST(Actor, ForwardSplitJoinAfterAWideDepthEqualsForward) {
+  const BsnSpec diamond("diamond",
+                        {{"root", {0}, {}},
+                         {"left", {1, 2}, {"root"}},
+                         {"right", {3}, {"root"}},
+                         {"join", {4}, {"left", "right"}}},
+                        5);
+  for (const int obs_size : {7, 37}) {
+    SCOPED_TRACE(::testing::Message() << "obs " << obs_size);
+    Fixture f(diamond, obs_size, 1, 32);
+    DagActor::Workspace ws;
+    f.actor.PrepareWorkspace(ws, 1);
+    f.actor.Forward(f.arena.data(), f.obs.data(), f.noise_seg.data(), ws);
+    ExpectSplitEqualsForward(f, ws, "diamond");
   }
 }
 

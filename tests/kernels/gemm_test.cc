@@ -40,23 +40,31 @@ INSTANTIATE_TEST_SUITE_P(
     ::testing::Combine(::testing::Values(1, 17, 64), ::testing::Values(1, 6, 33),
                        ::testing::Values(1, 14, 257), ::testing::Bool(), ::testing::Bool()));
 
-// The batch-1 product's row lengths on both sides of its paths: short rows (< 64), x held in
-// registers (64-384, whole and masked last vectors), the general loop (> 384).
+// The batch-1 product's row lengths on both sides of its paths: one column (a parent's action),
+// short rows (< 32 on AVX2, < 64 on AVX-512; whole and masked vectors), x held in registers
+// (64-384), the general loop (> 384); rows contiguous (lda = k) or padded, results contiguous
+// or strided (ldc = 3).
 TEST(Gemm, BatchOneProductEqualsReferenceLoop) {
-  for (const int k : {63, 64, 65, 127, 200, 256, 376, 383, 384, 385, 512}) {
+  for (const int k : {1, 2, 3, 8, 11, 17, 24, 31, 32, 63, 64, 65, 127, 200, 256, 376, 383, 384,
+                      385, 512}) {
     for (const int m : {1, 9, 256}) {
-      for (const float beta : {0.0f, 0.5f}) {
-        const int lda = k + 5;
-        const auto a = RandomFloats(static_cast<int64_t>(m) * lda, 6);
-        const auto x = RandomFloats(k, 7);
-        auto y = RandomFloats(m, 8);
-        auto y_ref = y;
-        Gemm(Trans::kNo, Trans::kNo, m, 1, k, 0.75f, a.data(), lda, x.data(), 1, beta, y.data(),
-             1);
-        GemmReference(Trans::kNo, Trans::kNo, m, 1, k, 0.75f, a.data(), lda, x.data(), 1, beta,
-                      y_ref.data(), 1);
-        EXPECT_LE(WorstRatio(y.data(), y_ref.data(), m, 2e-6 * k, 1e-6), 1.0)
-            << "k " << k << " m " << m << " beta " << beta;
+      for (const int pad : {0, 5}) {
+        for (const int ldc : {1, 3}) {
+          for (const float beta : {0.0f, 0.5f}) {
+            const int lda = k + pad;
+            const auto a = RandomFloats(static_cast<int64_t>(m) * lda, 6);
+            const auto x = RandomFloats(k, 7);
+            auto y = RandomFloats(static_cast<int64_t>(m) * ldc, 8);
+            auto y_ref = y;
+            Gemm(Trans::kNo, Trans::kNo, m, 1, k, 0.75f, a.data(), lda, x.data(), 1, beta,
+                 y.data(), ldc);
+            GemmReference(Trans::kNo, Trans::kNo, m, 1, k, 0.75f, a.data(), lda, x.data(), 1,
+                          beta, y_ref.data(), ldc);
+            EXPECT_LE(WorstRatio(y.data(), y_ref.data(), m * ldc, 2e-6 * k, 1e-6), 1.0)
+                << "k " << k << " m " << m << " lda " << lda << " ldc " << ldc << " beta "
+                << beta;
+          }
+        }
       }
     }
   }

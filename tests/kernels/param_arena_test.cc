@@ -23,6 +23,26 @@ TEST(ParamArena, ViewsAreAlignedAndDisjoint) {
   EXPECT_EQ(arena.Param(b)[0], 0.0f);
 }
 
+// Arenas of 256 KB or more start on a 2 MB boundary (for transparent huge pages) and are zero
+// throughout; small ones keep 64-byte alignment only.
+TEST(ParamArena, LargeArenasStartOnHugePageBoundaries) {
+  ParamArena big, small;
+  const int w = big.Add("layer/weight", {256, 256});
+  big.Add("layer/bias", {256});
+  small.Add("w", {3});
+  big.Allocate();
+  small.Allocate();
+  EXPECT_EQ(reinterpret_cast<uintptr_t>(big.data()) % (uintptr_t{2} << 20), 0u);
+  EXPECT_EQ(reinterpret_cast<uintptr_t>(big.grad()) % (uintptr_t{2} << 20), 0u);
+  EXPECT_EQ(reinterpret_cast<uintptr_t>(small.data()) % 64, 0u);
+  for (int64_t i = 0; i < big.size(); ++i) {
+    ASSERT_EQ(big.data()[i], 0.0f);
+    ASSERT_EQ(big.grad()[i], 0.0f);
+  }
+  big.Param(w)[256 * 256 - 1] = 3.0f;
+  EXPECT_EQ(big.data()[256 * 256 - 1], 3.0f);
+}
+
 TEST(ParamArena, RejectsBadDeclarations) {
   ParamArena arena;
   arena.Add("a", {2});
