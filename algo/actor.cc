@@ -326,12 +326,13 @@ void DagActor::ForwardSplit(const float* params, const float* obs, const float* 
     }
     steps[count++] = {rows ? Kind::kRows : Kind::kPhase, phase};
   }
-  if (phase == phases && count > 0 && steps[count - 1].kind == Kind::kRows) {
+  bool fits = phase == phases;
+  if (fits && count > 0 && steps[count - 1].kind == Kind::kRows) {
     const size_t pending = steps[count - 1].phase;
-    if (count < kMaxSteps) steps[count++] = {Kind::kHead, pending};
-    else phase = 0;  // no room: fall back below
+    fits = count < kMaxSteps;
+    if (fits) steps[count++] = {Kind::kHead, pending};
   }
-  if (phase < phases || count * tasks > kMaxLists) {
+  if (!fits || count * tasks > kMaxLists) {  // more steps than the arrays hold: one thread
     Forward(params, obs, noise, ws);
     return;
   }

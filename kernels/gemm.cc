@@ -293,9 +293,11 @@ __attribute__((always_inline)) inline void GemvLongRowsAvx2(int i, int k, const 
 }
 
 // Batch-1 rows of k <= 8 NV floats: x in NV registers, 8 rows at a time into one lane-sum tree
-// (row i's sum: its vectors in order, then the 8 lanes by LaneSums), the rows left over one at a
-// time in the same order. Templated on NV so that the row loop unrolls: the general loop with
-// a run-time count spent ~12 cycles a row (768 x 11 in 2.9 us).
+// (row i's sum: its vectors in order, then the 8 lanes by LaneSums); the rows left over after
+// the last whole 8 go one at a time, lanes summed by avx2::Sum, whose order differs (so a row's
+// bits depend on its place in the 8-row grid: see BatchOneRowsAreIndependent). Templated on NV
+// so that the row loop unrolls: the general loop with a run-time count spent ~12 cycles a row
+// (768 x 11 in 2.9 us).
 template <int NV>
 void GemvShortRowsAvx2(int m, int k, float alpha, const float* a, int lda, const float* x,
                        float beta, float* y, int incy) {

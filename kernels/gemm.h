@@ -22,9 +22,10 @@ void GemmReference(Trans trans_a, Trans trans_b, int m, int n, int k, float alph
                    int ldc);
 
 // True when the batch-1 product (N = 1, op(A) = A, contiguous x) gives every row of C the same
-// bits whichever rows [r0, r1) of A a call covers, for r0 a multiple of 16: our AVX-512 and
-// AVX2 paths (rows alone or in aligned groups of 4), not cblas_sgemv. Lets a forward split one
-// layer's rows over threads and stay bit-identical.
+// bits whichever rows [r0, r1) of A a call covers, for r0 a multiple of 16 and r1 a multiple
+// of 16 or the last row of the whole product: our AVX-512 and AVX2 paths (rows alone or in
+// aligned groups of 4 or 8; rows after the last whole group are summed in another order), not
+// cblas_sgemv. Lets a forward split one layer's rows over threads and stay bit-identical.
 bool BatchOneRowsAreIndependent();
 
 // Name of the BLAS core OpenBLAS selected (e.g. "SkylakeX", "Haswell"), for benchmark labels.

@@ -12,23 +12,24 @@ namespace {
 constexpr int64_t kAlignFloats = 16;  // 64 bytes
 
 // Arenas of kHugeMin bytes or more start on a 2 MB boundary, are rounded up to whole 2 MB and
-// are marked for transparent huge pages (Linux's default "madvise" mode grants them only on
-// request). A batch-1 actor forward streams every weight once; on 4 KB pages its 0.8-3.3 MB
+// are marked for transparent huge pages (Debian's kernels run them in "madvise" mode, which
+// grants them only on request). Only the bytes in use are zeroed: without huge pages the
+// rounding then commits no memory. A batch-1 actor forward streams every weight once; on 4 KB pages its 0.8-3.3 MB
 // cost a TLB miss every 4 KB and, where physical pages collide in the L2's sets, evictions (a
 // Zen 3 core read 3 x 128 KB of rows in 5.7 us on huge pages against 7.2 us).
 constexpr size_t kHugePage = size_t{2} << 20, kHugeMin = size_t{256} << 10;
 
 float* AllocateZeroed(int64_t n) {
-  size_t bytes = static_cast<size_t>((n + kAlignFloats - 1) / kAlignFloats * kAlignFloats) *
-                 sizeof(float);
-  if (bytes == 0) bytes = 64;
-  const bool huge = bytes >= kHugeMin;
-  if (huge) bytes = (bytes + kHugePage - 1) / kHugePage * kHugePage;
+  size_t used = static_cast<size_t>((n + kAlignFloats - 1) / kAlignFloats * kAlignFloats) *
+                sizeof(float);
+  if (used == 0) used = 64;
+  const bool huge = used >= kHugeMin;
+  const size_t bytes = huge ? (used + kHugePage - 1) / kHugePage * kHugePage : used;
   auto* p = static_cast<float*>(std::aligned_alloc(huge ? kHugePage : 64, bytes));
   if (p == nullptr) throw std::bad_alloc();
   // Advice only: where huge pages are off or exhausted the arena stays on small pages.
   if (huge) madvise(p, bytes, MADV_HUGEPAGE);
-  std::memset(p, 0, bytes);
+  std::memset(p, 0, used);
   return p;
 }
 

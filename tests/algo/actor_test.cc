@@ -4,7 +4,9 @@
 
 #include <functional>
 #include <stdexcept>
+#include <string>
 #include <thread>
+#include <tuple>
 #include <utility>
 
 #include "tests/algo/reference_nets.h"
@@ -164,9 +166,13 @@ void ExpectSplitEqualsForward(Fixture& f, const DagActor::Workspace& ws, const s
 // with 3 tasks unevenly (32 rows: 0, 16, 16), and every task runs their heads for itself.
 TEST_P(ActorPresets, ForwardSplitEqualsForwardBitForBit) {
   const auto [preset, action_size] = GetParam();
-  for (const auto& [batch, obs_size] : {std::pair{1, 37}, std::pair{1, 7}, std::pair{3, 37}}) {
-    SCOPED_TRACE(::testing::Message() << "batch " << batch << " obs " << obs_size);
-    Fixture f(preset, action_size, obs_size, batch, 32);
+  // (batch, observation, hidden): obs 7 <= 32 / 4 and 32 <= 128 / 4 are "lazy" (the latter
+  // through the long-row product), 37 is not.
+  for (const auto& [batch, obs_size, hidden] : {std::tuple{1, 37, 32}, std::tuple{1, 7, 32},
+                                                 std::tuple{1, 32, 128}, std::tuple{3, 37, 32}}) {
+    SCOPED_TRACE(::testing::Message() << "batch " << batch << " obs " << obs_size << " hidden "
+                                      << hidden);
+    Fixture f(preset, action_size, obs_size, batch, hidden);
     DagActor::Workspace ws;
     f.actor.PrepareWorkspace(ws, batch);
     f.actor.Forward(f.arena.data(), f.obs.data(), f.noise_seg.data(), ws);
@@ -199,6 +205,28 @@ TEST(Actor, ForwardSplitJoinAfterAWideDepthEqualsForward) {
     f.actor.Forward(f.arena.data(), f.obs.data(), f.noise_seg.data(), ws);
     ExpectSplitEqualsForward(f, ws, "diamond");
   }
+}
+
+// A chain longer than ForwardSplit's step arrays (64 one-node depths, 65 steps) runs Forward
+// on the calling task instead, with the same result.
+TEST(Actor, ForwardSplitOfAVeryLongChainEqualsForward) {
+  std::vector<BsnNode> nodes;
+  // (Names built with +=: GCC 12 warns falsely on "n" + std::to_string(i), -Wrestrict.)
+  const auto name = [](int i) {
+    std::string s = "n";
+    s += std::to_string(i);
+    return s;
+  };
+  for (int i = 0; i < 64; ++i) {
+    std::vector<std::string> parents;
+    if (i > 0) parents.push_back(name(i - 1));
+    nodes.push_back({name(i), {i}, parents});
+  }
+  Fixture f(BsnSpec("chain", nodes, 64), 3, 1, 16);
+  DagActor::Workspace ws;
+  f.actor.PrepareWorkspace(ws, 1);
+  f.actor.Forward(f.arena.data(), f.obs.data(), f.noise_seg.data(), ws);
+  ExpectSplitEqualsForward(f, ws, "chain");
 }
 
 // Every projection row in phase 0 exactly once (16-row blocks), every node in its depth's phase

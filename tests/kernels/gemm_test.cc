@@ -70,6 +70,37 @@ TEST(Gemm, BatchOneProductEqualsReferenceLoop) {
   }
 }
 
+// BatchOneRowsAreIndependent's promise: a call over rows [r0, r1) of A, r0 a multiple of 16
+// and r1 a multiple of 16 or the last row, gives those rows the bits of the call over all rows
+// (ForwardSplit relies on it); for every path of the product, and m not a multiple of 8.
+TEST(Gemm, BatchOneRowRangesGiveTheBitsOfTheWholeProduct) {
+  if (!BatchOneRowsAreIndependent()) GTEST_SKIP() << "not promised on this build (cblas_sgemv)";
+  for (const int k : {1, 3, 11, 17, 31, 40, 100, 256, 400}) {
+    for (const int m : {37, 64, 83}) {
+      for (const float beta : {0.0f, 1.0f}) {
+        const auto a = RandomFloats(static_cast<int64_t>(m) * k, 16);
+        const auto x = RandomFloats(k, 17);
+        const auto y0 = RandomFloats(m, 18);
+        auto whole = y0;
+        Gemm(Trans::kNo, Trans::kNo, m, 1, k, 1.0f, a.data(), k, x.data(), 1, beta, whole.data(),
+             1);
+        for (int r0 = 0; r0 < m; r0 += 16) {
+          for (int r1 = r0 + 16; r1 <= m + 15; r1 += 16) {
+            const int end = std::min(r1, m);
+            auto part = y0;
+            Gemm(Trans::kNo, Trans::kNo, end - r0, 1, k, 1.0f, a.data() + int64_t{r0} * k, k,
+                 x.data(), 1, beta, part.data() + r0, 1);
+            for (int i = r0; i < end; ++i) {
+              ASSERT_EQ(part[i], whole[i]) << "k " << k << " m " << m << " rows [" << r0 << ", "
+                                           << end << ") row " << i << " beta " << beta;
+            }
+          }
+        }
+      }
+    }
+  }
+}
+
 // The batch-1 product does not read the weights of trailing zero inputs (Humanoid-v3's 84 zeros)
 // in whole vectors of 16 (AVX-512) or blocks of 32 (AVX2): NaN weights there leave the result
 // bit-identical to finite ones, and that result is the reference loop's.
