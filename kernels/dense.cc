@@ -419,46 +419,14 @@ void ProjectSmallForwardRows8(float* y, const float* w, const float* b, const fl
   }
 }
 
-// One row with its O <= 11 weights in registers, 32 samples at a time (4 accumulators; the
-// inputs as memory operands of the FMAs, one load per FMA).
-template <int O>
-void ProjectSmallForwardRowW8(float* y, const float* w, const float* b, const float* xt,
-                              int block, int i, int batch, int s0, int len) {
-  __m256 wv[O];
-  #pragma GCC unroll 16
-  for (int j = 0; j < O; ++j) wv[j] = _mm256_broadcast_ss(w + int64_t{i} * O + j);
-  const __m256 bias = b != nullptr ? _mm256_set1_ps(b[i]) : _mm256_setzero_ps();
-  float* out = y + int64_t{i} * batch + s0;
-  for (int s = 0; s < len; s += 32) {
-    __m256 acc[4] = {bias, bias, bias, bias};
-    #pragma GCC unroll 16
-    for (int j = 0; j < O; ++j) {
-      #pragma GCC unroll 4
-      for (int q = 0; q < 4; ++q) {
-        acc[q] = _mm256_fmadd_ps(wv[j], _mm256_load_ps(xt + j * block + s + 8 * q), acc[q]);
-      }
-    }
-    if (len - s >= 32) {
-      #pragma GCC unroll 4
-      for (int q = 0; q < 4; ++q) _mm256_storeu_ps(out + s + 8 * q, acc[q]);
-    } else {
-      #pragma GCC unroll 4
-      for (int q = 0; q < 4; ++q) {
-        _mm256_maskstore_ps(out + s + 8 * q, TailMask(len - s - 8 * q), acc[q]);
-      }
-    }
-  }
-}
-
 constexpr int kForwardStep = 32;
 template <int O>
 void ProjectSmallForwardBlock(float* y, const float* w, const float* b, const float* xt, int block,
                               int m, int batch, int s0, int len) {
+  // (For O <= 11 a row with its weights in registers, 32 samples at a time, one load per FMA,
+  // ran Hopper's M768 O11 at 358 / 2835 us for B1024 / B4096 against 301 / 1452 for these
+  // 6-row tiles on a Zen 3 core: medians of 15, interleaved.)
   int i = 0;
-  if constexpr (O <= 11) {
-    for (; i < m; ++i) ProjectSmallForwardRowW8<O>(y, w, b, xt, block, i, batch, s0, len);
-    return;
-  }
   for (; i + 6 <= m; i += 6) ProjectSmallForwardRows8<O, 6>(y, w, b, xt, block, i, batch, s0, len);
   for (; i < m; ++i) ProjectSmallForwardRows8<O, 1>(y, w, b, xt, block, i, batch, s0, len);
 }
