@@ -309,7 +309,8 @@ void GemvShortRowsAvx2(int m, int k, float alpha, const float* a, int lda, const
   const auto row_dot = [&](const float* r) __attribute__((always_inline)) {
     __m256 acc = _mm256_mul_ps(NV == 1 ? _mm256_maskload_ps(r, last) : _mm256_loadu_ps(r), xv[0]);
     for (int v = 1; v < NV; ++v) {
-      const __m256 w = v + 1 < NV ? _mm256_loadu_ps(r + 8 * v) : _mm256_maskload_ps(r + 8 * v, last);
+      const __m256 w =
+          v + 1 < NV ? _mm256_loadu_ps(r + 8 * v) : _mm256_maskload_ps(r + 8 * v, last);
       acc = _mm256_fmadd_ps(w, xv[v], acc);
     }
     return acc;
