@@ -419,7 +419,8 @@ void ProjectSmallForwardRows8(float* y, const float* w, const float* b, const fl
   }
 }
 
-constexpr int kForwardStep = 32;
+// The tiles above read the transposed block 16 samples at a time, so it is padded to that.
+constexpr int kForwardStep = 16;
 template <int O>
 void ProjectSmallForwardBlock(float* y, const float* w, const float* b, const float* xt, int block,
                               int m, int batch, int s0, int len) {
