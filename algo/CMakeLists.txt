@@ -1,14 +1,20 @@
-# algo: BSN specs, the DAG actor, twin critics, replay buffer and the BSAC learner.
-# Data flow: ReplayBuffer.Sample -> BsacLearner.Update (shards over a oneTBB arena:
-#            DagActor / Critic forward and backward on kernels) -> Adam -> Polyak.
+# algo: the learner interface and registry, settings tables, BSN specs, the DAG actor, twin
+# critics, replay buffer and the BSAC learner.
+# Data flow: Learner.Observe -> ReplayBuffer; Learner.Learn -> ReplayBuffer.Sample ->
+#            BsacLearner.Update (shards over a oneTBB arena: DagActor / Critic forward and
+#            backward on kernels) -> Adam -> Polyak.
 # Depends on kernels, oneTBB (the shard arena) and toml++ (spec files, bsn_toml.cc only).
 add_library(algo STATIC
   actor.cc
   bsac.cc
+  bsac_interface.cc
   bsn.cc
   bsn_toml.cc
   critic.cc
+  learner.cc
+  registry.cc
   replay.cc
+  settings.cc
 )
 target_include_directories(algo PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(algo PUBLIC kernels PRIVATE TBB::tbb tomlplusplus::tomlplusplus)

@@ -489,4 +489,96 @@ double DagActor::ForwardFlopsPerSample() const {
   return 2 * macs;
 }
 
+namespace {
+
+int64_t ViewOffset(const kernels::ParamArena& arena, const std::string& name) {
+  return arena.views()[arena.Find(name)].offset;
+}
+
+std::string Range(const std::string& what, int begin, int end) {
+  return what + "[" + std::to_string(begin) + ":" + std::to_string(end) + "]";
+}
+
+}  // namespace
+
+std::vector<NamedTensor> DagActor::ReadableTensors(const kernels::ParamArena& arena) const {
+  std::vector<NamedTensor> out;
+  const int h = hidden(), o = obs_size_;
+  const int64_t w_state = ViewOffset(arena, "actor/state_projection/weight");
+  const int64_t b_state = ViewOffset(arena, "actor/state_projection/bias");
+  for (int i = 0; i < spec_.num_nodes(); ++i) {
+    const std::string& name = spec_.node(i).name;
+    if (name.empty() || name.find_first_of("/.") != std::string::npos) {
+      throw std::invalid_argument("BSN node name '" + name +
+                                  "' cannot name an HDF5 group (it is empty or has '/' or '.')");
+    }
+    const int k = eval_position(i), p = spec_.parent_action_size(i);
+    NamedTensor w0{name + "/layer0/weight", {h, o + p}, {}};
+    const int64_t w_parent =
+        p > 0 ? ViewOffset(arena, "actor/" + name + "/layer0_parents/weight") : 0;
+    for (int r = 0; r < h; ++r) {
+      w0.pieces.push_back({w_state + (int64_t{k} * h + r) * o, int64_t{r} * (o + p), o});
+      if (p > 0) w0.pieces.push_back({w_parent + int64_t{r} * p, int64_t{r} * (o + p) + o, p});
+    }
+    out.push_back(std::move(w0));
+    out.push_back({name + "/layer0/bias", {h}, {{b_state + int64_t{k} * h, 0, h}}});
+    for (const char* t : {"layer1/weight", "layer1/bias", "head/weight", "head/bias"}) {
+      const auto& v = arena.views()[arena.Find("actor/" + name + "/" + t)];
+      out.push_back({name + "/" + t, std::vector<int64_t>(v.shape.begin(), v.shape.end()),
+                     {{v.offset, 0, v.size}}});
+    }
+  }
+  return out;
+}
+
+std::vector<FileAttribute> DagActor::Describe() const {
+  const int o = obs_size_;
+  std::vector<FileAttribute> a = {
+      {"", "hidden", int64_t{hidden()}},
+      {"", "obs_size", int64_t{o}},
+      {"", "action_size", int64_t{action_size()}},
+      {"", "log_std_min", double{config_.log_std.min}},
+      {"", "log_std_max", double{config_.log_std.max}},
+  };
+  std::vector<std::string> order;
+  for (int i : spec_.order()) order.push_back(spec_.node(i).name);
+  a.push_back({"", "evaluation_order", order});
+  a.push_back({"", "policy",
+               std::string(
+                   "per node: x = concat(obs, parent actions); h0 = relu(layer0 x); h1 = relu("
+                   "layer1 h0); head h1 = (mean, raw log_std); action = tanh(mean + exp(clamp("
+                   "log_std, log_std_min, log_std_max)) noise), deterministic: tanh(mean); env "
+                   "action = low + (action + 1) / 2 (high - low)")});
+  for (int i = 0; i < spec_.num_nodes(); ++i) {
+    const BsnNode& node = spec_.node(i);
+    const std::string& g = node.name;
+    std::vector<int64_t> actions(node.actions.begin(), node.actions.end());
+    std::vector<int64_t> parent_actions;
+    std::vector<std::string> inputs = {Range("obs", 0, o)};
+    for (int p : spec_.parent_ids(i)) {
+      for (int x : spec_.node(p).actions) {
+        parent_actions.push_back(x);
+        inputs.push_back("action[" + std::to_string(x) + "] of " + spec_.node(p).name);
+      }
+    }
+    const int an = static_cast<int>(node.actions.size());
+    a.push_back({g, "actions", actions});
+    a.push_back({g, "parents", node.parents});
+    a.push_back({g, "depth", int64_t{spec_.depth(i)}});
+    a.push_back({g, "evaluation_position", int64_t{eval_position(i)}});
+    a.push_back({g + "/layer0", "activation", std::string("relu")});
+    a.push_back({g + "/layer0", "inputs", inputs});
+    a.push_back({g + "/layer0", "input_action_indices", parent_actions});
+    a.push_back({g + "/layer1", "activation", std::string("relu")});
+    a.push_back({g + "/head", "activation", std::string("none")});
+    a.push_back({g + "/head", "rows",
+                 std::vector<std::string>{
+                     Range("mean", 0, an) + " = rows 0.." + std::to_string(an - 1),
+                     Range("log_std", 0, an) + " = rows " + std::to_string(an) + ".." +
+                         std::to_string(2 * an - 1) + " (raw, before clamping)"}});
+    a.push_back({g + "/head", "action_indices", actions});
+  }
+  return a;
+}
+
 }  // namespace bsac::algo

@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "algo/bsn.h"
+#include "algo/learner.h"
 #include "kernels/aligned.h"
 #include "kernels/param_arena.h"
 #include "kernels/tanh_gaussian.h"
@@ -117,6 +118,15 @@ class DagActor {
   void SegmentsToJoint(float* joint, const float* seg, int batch) const;
   // Multiply-adds of one forward at batch 1 (for GFLOP/s figures).
   double ForwardFlopsPerSample() const;
+
+  // The parameters of `arena` (declared under "actor/") as readable tensors per node:
+  // <node>/layer0/weight [H, O + P] (state rows, then the parent-action columns), layer0/bias,
+  // layer1/{weight,bias}, head/{weight,bias}. Throws std::invalid_argument for a node name that
+  // cannot name a group (empty, or with '/' or '.').
+  std::vector<NamedTensor> ReadableTensors(const kernels::ParamArena& arena) const;
+  // Attributes that make those tensors a policy for readers without our code (relative to the
+  // actor's group).
+  std::vector<FileAttribute> Describe() const;
 
  private:
   struct Node {

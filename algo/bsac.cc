@@ -86,7 +86,7 @@ struct BsacLearner::Arena {
 };
 
 BsacLearner::BsacLearner(BsnSpec spec, int obs_size, std::vector<float> action_scale,
-                         BsacConfig config, int threads)
+                         BsacConfig config, int threads, int num_envs)
     : config_(config),
       actor_(std::move(spec), obs_size, std::move(action_scale),
              ActorConfig{config.hidden, config.log_std}),
@@ -139,6 +139,12 @@ BsacLearner::BsacLearner(BsnSpec spec, int obs_size, std::vector<float> action_s
   critic_opt_ = kernels::Adam(critic_params_.size(), adam(config_.critic_lr));
   if (v_net) value_opt_ = kernels::Adam(value_params_.size(), adam(config_.critic_lr));
   alpha_opt_ = kernels::Adam(temperatures, kernels::AdamConfig{config_.alpha_lr});
+  settings_ = BsacSettingsTable().Make(config_);
+  settings_->MarkAllGiven();
+  if (num_envs > 0) {
+    replay_ = std::make_unique<ReplayBuffer>(config_.replay_capacity, obs_size,
+                                             actor_.action_size(), num_envs);
+  }
 }
 
 BsacLearner::~BsacLearner() = default;

@@ -28,6 +28,7 @@
 
 #include "algo/actor.h"
 #include "algo/critic.h"
+#include "algo/learner.h"
 #include "algo/replay.h"
 #include "kernels/adam.h"
 #include "kernels/param_arena.h"
@@ -43,6 +44,12 @@ Variant ParseVariant(const std::string& name);  // "target-q", "v-network"
 std::string ToString(Variant variant);
 
 struct BsacConfig {
+  // What to learn from (the Learner interface's collection side).
+  std::string bsn = "hopper-3p";   // BSN preset name or TOML spec file
+  int batch = 256;                 // minibatch size
+  int64_t replay_capacity = 1000000;
+  int64_t random_steps = 5000;     // uniform-random actions before learning starts
+  double updates_per_step = 1.0;   // gradient updates per env step once learning started
   int hidden = 256;
   double gamma = 0.99;
   double tau = 0.005;
@@ -80,12 +87,39 @@ struct UpdateNoise {
   const float* policy_action = nullptr;
 };
 
-class BsacLearner {
+// The settings table of BSAC and SAC (--algo bsac); v-network implies its reward scale and fixed
+// temperature.
+const SettingsTable<BsacConfig>& BsacSettingsTable();
+
+class BsacLearner final : public Learner {
  public:
   // action_scale[A]: half ranges of the task's action bounds. threads: oneTBB arena size.
+  // Without num_envs the learner only updates from given batches (Update); with it, it keeps a
+  // replay of config.replay_capacity for Observe and Learn.
   BsacLearner(BsnSpec spec, int obs_size, std::vector<float> action_scale, BsacConfig config,
-              int threads);
-  ~BsacLearner();
+              int threads, int num_envs = 0);
+  ~BsacLearner() override;
+
+  // Learner.
+  std::string algorithm() const override { return "bsac"; }
+  std::string Summary() const override;
+  const Settings& settings() const override { return *settings_; }
+  int obs_size() const override { return actor_.obs_size(); }
+  int action_size() const override { return actor_.action_size(); }
+  void Explore(const float* obs, int count, int64_t step, float* action) override;
+  int64_t learning_starts() const override;
+  void Observe(const Transitions& t) override;
+  void Learn(int64_t steps) override;
+  std::vector<MetricColumn> MetricColumns() const override;
+  std::vector<double> Metrics() const override;
+  void SetMetrics(const std::vector<double>& values) override;
+  std::vector<NetworkRow> Networks() override;
+  std::vector<FileAttribute> Attributes() const override;
+  std::vector<Identity> Identities() const override;
+  std::string StructureToml() const override { return actor_.spec().ToToml(); }
+  std::vector<FileAttribute> StructureAttributes() const override;
+  ReplayBuffer* replay() override { return replay_.get(); }
+  const UpdateStats& last_stats() const { return last_stats_; }
 
   // One gradient update of critics, actor and temperature on `batch`; `update_index` seeds its
   // noise, so that an update is a pure function of the state, the batch and the index.
@@ -97,7 +131,8 @@ class BsacLearner {
   // more than one thread, an actor whose weights overflow one core's L2 (SplitActWeights)
   // runs its forward over the arena's threads (DagActor::ForwardSplit), each core reading its
   // share from its own L2: the same actions, bit for bit.
-  void Act(const float* obs, int count, bool deterministic, uint64_t stream, float* action);
+  void Act(const float* obs, int count, bool deterministic, uint64_t stream,
+           float* action) override;
   // Floats of actor weights from which Act splits: this machine's L2 per core (1 MB if the
   // system does not say) / 4 bytes.
   static int64_t SplitActWeights();
@@ -127,8 +162,8 @@ class BsacLearner {
   kernels::Adam& actor_optimizer() { return actor_opt_; }
   kernels::Adam& critic_optimizer() { return critic_opt_; }
   kernels::Adam& alpha_optimizer() { return alpha_opt_; }
-  int64_t updates() const { return updates_; }
-  void set_updates(int64_t n) { updates_ = n; }
+  int64_t updates() const override { return updates_; }
+  void set_updates(int64_t n) override { updates_ = n; }
   // Current entropy weights c_n, in evaluation order.
   std::vector<float> EntropyWeights() const;
   // Multiply-adds x 2 of one update per sample (forward and backward of every pass).
@@ -170,6 +205,11 @@ class BsacLearner {
   DagActor::Workspace act_ws_;
   std::vector<float> act_noise_;
   DagActor::SplitPlan act_plan_;  // batch-1 forward over the arena's threads
+  // Collection (num_envs > 0).
+  std::unique_ptr<Settings> settings_;
+  std::unique_ptr<ReplayBuffer> replay_;
+  ReplayBatch batch_;
+  UpdateStats last_stats_;
 };
 
 }  // namespace bsac::algo

@@ -143,4 +143,71 @@ double Critic::ForwardFlopsPerSample() const {
   return 2 * heads_ * (h * (obs_size_ + action_size_) + h * h + h);
 }
 
+namespace {
+
+int64_t ViewOffset(const kernels::ParamArena& arena, const std::string& name) {
+  return arena.views()[arena.Find(name)].offset;
+}
+
+NamedTensor Direct(const kernels::ParamArena& arena, const std::string& view, std::string path) {
+  const auto& v = arena.views()[arena.Find(view)];
+  return {std::move(path), std::vector<int64_t>(v.shape.begin(), v.shape.end()),
+          {{v.offset, 0, v.size}}};
+}
+
+std::string Range(const std::string& what, int begin, int end) {
+  return what + "[" + std::to_string(begin) + ":" + std::to_string(end) + "]";
+}
+
+}  // namespace
+
+std::vector<NamedTensor> Critic::ReadableTensors(const kernels::ParamArena& arena,
+                                                 const std::string& prefix) const {
+  std::vector<NamedTensor> out;
+  const int h = hidden_, o = obs_size_, a = action_size_;
+  const int64_t ws = ViewOffset(arena, prefix + "layer0/state_weight");
+  const int64_t wa = a > 0 ? ViewOffset(arena, prefix + "layer0/action_weight") : 0;
+  const int64_t b0 = ViewOffset(arena, prefix + "layer0/bias");
+  const int64_t b1 = ViewOffset(arena, prefix + "layer1/bias");
+  const int64_t bo = ViewOffset(arena, prefix + "out/bias");
+  for (int g = 0; g < heads_; ++g) {
+    const std::string q = HeadPrefix(g);
+    NamedTensor w0{q + "layer0/weight", {h, o + a}, {}};
+    for (int r = 0; r < h; ++r) {
+      const int64_t row = int64_t{g} * h + r;
+      w0.pieces.push_back({ws + row * o, int64_t{r} * (o + a), o});
+      if (a > 0) w0.pieces.push_back({wa + row * a, int64_t{r} * (o + a) + o, a});
+    }
+    out.push_back(std::move(w0));
+    out.push_back({q + "layer0/bias", {h}, {{b0 + int64_t{g} * h, 0, h}}});
+    out.push_back(Direct(arena, prefix + q + "layer1/weight", q + "layer1/weight"));
+    out.push_back({q + "layer1/bias", {h}, {{b1 + int64_t{g} * h, 0, h}}});
+    out.push_back(Direct(arena, prefix + q + "out/weight", q + "out/weight"));
+    out.push_back({q + "out/bias", {1}, {{bo + g, 0, 1}}});
+  }
+  return out;
+}
+
+std::vector<FileAttribute> Critic::Describe() const {
+  std::vector<FileAttribute> out;
+  if (action_size_ == 0) {
+    out.push_back({"", "network",
+                   std::string("state value: v = out(relu(layer1(relu(layer0(obs)))))")});
+  } else {
+    out.push_back({"", "network",
+                   std::string("twin Q: q = out(relu(layer1(relu(layer0(concat(obs, action))))))"
+                               ", action in tanh space [-1, 1]")});
+  }
+  for (int g = 0; g < heads_; ++g) {
+    const std::string q = HeadPrefix(g);
+    std::vector<std::string> inputs = {Range("obs", 0, obs_size_)};
+    if (action_size_ > 0) inputs.push_back(Range("action", 0, action_size_));
+    out.push_back({q + "layer0", "activation", std::string("relu")});
+    out.push_back({q + "layer0", "inputs", inputs});
+    out.push_back({q + "layer1", "activation", std::string("relu")});
+    out.push_back({q + "out", "activation", std::string("none")});
+  }
+  return out;
+}
+
 }  // namespace bsac::algo

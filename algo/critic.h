@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "algo/learner.h"
 #include "kernels/param_arena.h"
 
 namespace bsac::algo {
@@ -54,6 +55,16 @@ class Critic {
   // "q1/", "q2/" or "" (one head): the per-head part of the parameter names.
   std::string HeadPrefix(int head) const;
   double ForwardFlopsPerSample() const;
+  int obs_size() const { return obs_size_; }
+  int action_size() const { return action_size_; }
+
+  // The parameters of `arena` (declared under `prefix`) as readable tensors: twin critics
+  // q<g>/layer0/weight [H, O + A] (the fused state and action weights' rows [g*H, (g+1)*H)),
+  // biases sliced from the fused ones; one head: layer0/weight [H, O] and the rest directly.
+  std::vector<NamedTensor> ReadableTensors(const kernels::ParamArena& arena,
+                                           const std::string& prefix) const;
+  // Attributes describing the network (relative to its group).
+  std::vector<FileAttribute> Describe() const;
 
  private:
   int obs_size_ = 0, action_size_ = 0, hidden_ = 0, heads_ = 2;

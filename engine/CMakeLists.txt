@@ -1,6 +1,7 @@
 # engine: run configuration, the trainer loop and the `bsac` program. Depends on every room.
-# Data flow: bsac (cli.cc) -> RunConfig (config.cc: defaults < TOML < flags) -> Trainer
-#            (trainer.cc: Pool -> ReplayBuffer -> BsacLearner, Evaluate) -> metrics.csv,
+# Data flow: bsac (cli.cc) -> RunConfig (config.cc: the engine's and the algorithm's settings
+#            tables; defaults < TOML < flags) -> Trainer (trainer.cc: Pool -> algo::Learner
+#            Explore / Observe / Learn, EvaluatePolicy in policy.cc) -> metrics.csv,
 #            learning_curve.png (plot.cc, gnuplot), checkpoints; `bsac bench` (bench.cc) runs
 #            the measurement cores of bench/probes and the trainer.
 configure_file(version.h.in ${CMAKE_CURRENT_BINARY_DIR}/include/engine/version.h @ONLY)
@@ -8,14 +9,18 @@ configure_file(version.h.in ${CMAKE_CURRENT_BINARY_DIR}/include/engine/version.h
 add_library(engine STATIC
   bench.cc
   checkpoint.cc
+  checkpoint_keeper.cc
   cli.cc
   config.cc
   metrics.cc
   plot.cc
+  policy.cc
   progress.cc
+  replay_io.cc
   rollout.cc
   signals.cc
   trainer.cc
+  trainer_state.cc
 )
 target_include_directories(engine PUBLIC ${PROJECT_SOURCE_DIR}
                                   PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/include)

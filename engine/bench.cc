@@ -235,9 +235,10 @@ class Bench {
   void EndToEnd() {
     RunConfig c;
     c.env = "Hopper-v2";
-    c.bsn = "hopper-3p";
-    c.random_steps = c.batch;
-    c.steps = c.random_steps + e2e_steps_;
+    c.Set("bsn", std::string("hopper-3p"));
+    const int64_t batch = std::get<int64_t>(c.Get("batch"));
+    c.Set("random_steps", batch);
+    c.steps = batch + e2e_steps_;
     c.threads = threads_;
     c.eval_every = c.steps + 1;  // no evaluation in the measured phase
     c.eval_episodes = 0;
@@ -265,14 +266,14 @@ class Bench {
     if (null != nullptr) std::fclose(null);
     fs::remove_all(dir, ec);
     const double steps_rate = tp.env_steps / tp.seconds, update_rate = tp.updates / tp.seconds;
-    rows_.push_back({"train", c.env, c.bsn, c.envs, threads_, c.batch,
+    rows_.push_back({"train", c.env, "hopper-3p", c.envs, threads_, static_cast<int>(batch),
                      {{"env_steps_per_s", steps_rate},
                       {"updates_per_s", update_rate},
                       {"env_steps", static_cast<double>(tp.env_steps)},
                       {"updates", static_cast<double>(tp.updates)},
                       {"seconds", tp.seconds}}});
     out_ << fmt::format("\nEnd-to-end training ({} with {}, 1 env, {} thread(s), {} learning steps; "
-                        "act + step + store + update)\n", c.env, c.bsn, threads_, tp.env_steps);
+                        "act + step + store + update)\n", c.env, "hopper-3p", threads_, tp.env_steps);
     out_ << fmt::format("  {:.1f} env steps/s, {:.1f} updates/s\n", steps_rate, update_rate);
   }
 

@@ -6,11 +6,13 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <memory>
 #include <ostream>
 #include <sstream>
 #include <stdexcept>
 
 #include "algo/bsn.h"
+#include "algo/registry.h"
 #include "engine/bench.h"
 #include "engine/config.h"
 #include "engine/plot.h"
@@ -35,77 +37,79 @@ std::string ReadText(const std::string& path) {
   return s.str();
 }
 
-// Train flags: each bound to a field of `flags`; after parsing, the ones given override the
-// configuration file.
+// Train flags: one per setting of the engine's table and of every algorithm's (a key shared by
+// algorithms is one flag), read as text and converted by the tables; the ones given override
+// the configuration file, and one that does not apply to the chosen algorithm is refused.
 struct TrainFlags {
-  RunConfig flags;
   std::string config_file;
   bool quiet = false, verbose = false;
-  std::vector<std::pair<CLI::Option*, std::function<void(RunConfig&)>>> given;
+  struct Flag {
+    std::string key;
+    algo::SettingType type;
+    CLI::Option* option = nullptr;
+    std::string text;
+  };
+  std::vector<std::unique_ptr<Flag>> flags;
 
-  template <typename T>
-  void Add(CLI::App* app, const std::string& name, T RunConfig::*field, const std::string& help) {
+  void Add(CLI::App* app, const algo::SettingDesc& d, const algo::SettingValue& default_value,
+           const std::string& group) {
+    for (const auto& f : flags) {
+      if (f->key == d.key) return;
+    }
+    auto f = std::make_unique<Flag>();
+    f->key = d.key;
+    f->type = d.type;
+    std::string names = algo::FlagOf(d.key);
+    for (const auto& alias : d.aliases) names += "," + alias;
+    std::string help = d.help;
+    if (!d.choices.empty()) {
+      help += " {";
+      for (size_t i = 0; i < d.choices.size(); ++i) help += (i ? "|" : "") + d.choices[i];
+      help += "}";
+    }
+    std::string shown = algo::FormatSetting(default_value);
+    if (d.type == algo::SettingType::kString) shown = std::get<std::string>(default_value);
     // The last of repeated flags wins, so that a wrapper script's defaults can be overridden.
-    CLI::Option* opt = app->add_option(name, flags.*field, help)
-                           ->capture_default_str()
-                           ->multi_option_policy(CLI::MultiOptionPolicy::TakeLast);
-    given.emplace_back(opt, [this, field](RunConfig& dst) { dst.*field = flags.*field; });
+    f->option = app->add_option(names, f->text, help)
+                    ->type_name(algo::ToString(d.type))
+                    ->default_str(shown)
+                    ->multi_option_policy(CLI::MultiOptionPolicy::TakeLast)
+                    ->group(group);
+    flags.push_back(std::move(f));
   }
 
   void Register(CLI::App* app) {
     app->add_option("--config", config_file, "TOML file with settings (flags given override it)")
         ->check(CLI::ExistingFile);
-    Add(app, "--env", &RunConfig::env, "task, e.g. Hopper-v2 (see `bsac envs`)");
-    Add(app, "--bsn", &RunConfig::bsn, "BSN preset (see `bsac bsn list`) or TOML spec file");
-    Add(app, "--steps", &RunConfig::steps, "env steps in total");
-    Add(app, "--seed", &RunConfig::seed, "seed of every random draw");
-    Add(app, "--out", &RunConfig::out, "run folder (created; must not hold a run)");
-    Add(app, "--envs", &RunConfig::envs, "environments stepped together");
-    Add(app, "--threads", &RunConfig::threads, "threads (0: all cores)");
-    Add(app, "--updates-per-step", &RunConfig::updates_per_step, "gradient updates per env step");
-    Add(app, "--random-steps", &RunConfig::random_steps, "uniform-random steps before learning");
-    Add(app, "--truncation-as-termination", &RunConfig::truncation_as_termination,
-        "stop bootstrapping at time limits too (the reference repository's behaviour)");
-    Add(app, "--hidden", &RunConfig::hidden, "hidden width of every network (multiple of 16)");
-    Add(app, "--batch", &RunConfig::batch, "minibatch size");
-    Add(app, "--replay", &RunConfig::replay_capacity, "replay capacity in transitions");
-    Add(app, "--gamma", &RunConfig::gamma, "discount");
-    Add(app, "--tau", &RunConfig::tau, "target smoothing coefficient");
-    Add(app, "--actor-lr", &RunConfig::actor_lr, "actor learning rate");
-    Add(app, "--critic-lr", &RunConfig::critic_lr, "critic learning rate");
-    Add(app, "--alpha-lr", &RunConfig::alpha_lr, "temperature learning rate");
-    Add(app, "--entropy-weighting", &RunConfig::entropy_weighting,
-        "mean (the paper: alpha/m per node), sum, or per-node temperatures");
-    Add(app, "--variant", &RunConfig::variant,
-        "target-q (SAC v2, default) or v-network (the paper's: V net, reward scale 2, fixed alpha)");
-    Add(app, "--reward-scale", &RunConfig::reward_scale,
-        "rewards are multiplied by this in the critic target (v-network's default: 2)");
-    Add(app, "--auto-alpha", &RunConfig::auto_alpha, "tune the temperature (v-network's default: false)");
-    Add(app, "--alpha", &RunConfig::initial_alpha, "initial (or fixed) temperature");
-    Add(app, "--max-grad-norm", &RunConfig::max_grad_norm, "gradient-norm clipping, 0: off");
-    Add(app, "--shard-size", &RunConfig::shard_size,
-        "samples per update shard, fixed across thread counts (0: 128, or batch/4 above 512)");
-    Add(app, "--eval-every", &RunConfig::eval_every, "env steps between evaluations and checkpoints");
-    Add(app, "--eval-episodes", &RunConfig::eval_episodes, "episodes per evaluation");
-    Add(app, "--keep-checkpoints", &RunConfig::keep_checkpoints, "checkpoints kept (plus the best)");
-    Add(app, "--save-replay", &RunConfig::save_replay, "dump the replay buffer with checkpoints");
-    Add(app, "--log-every", &RunConfig::log_every_seconds, "seconds between log lines without a terminal");
-    app->add_flag("-q,--quiet", quiet, "only errors and the final summary");
-    app->add_flag("-v,--verbose", verbose, "also a line per evaluation and checkpoint");
+    const RunConfig defaults;
+    for (const auto& e : EngineSettingsTable().entries()) {
+      Add(app, e.desc, e.get(defaults), "Run");
+    }
+    for (const auto& a : algo::Algorithms()) {
+      const auto s = a.defaults();
+      for (const auto& d : s->descs()) {
+        Add(app, d, s->Default(d.key), "Algorithm '" + a.name + "' (--algo " + a.name + ")");
+      }
+    }
+    app->add_flag("-q,--quiet", quiet, "only errors and the final summary")->group("Run");
+    app->add_flag("-v,--verbose", verbose, "also a line per evaluation and checkpoint")
+        ->group("Run");
   }
 
   RunConfig Resolve() const {
-    const auto apply = [&](RunConfig& c) {
-      if (!config_file.empty()) ApplyToml(ReadText(config_file), config_file, c);
-      for (const auto& [opt, set] : given) {
-        if (opt->count() > 0) set(c);
-      }
-    };
-    // Twice: the variant (from the file or a flag) chooses the defaults under the settings.
-    RunConfig first;
-    apply(first);
-    RunConfig c = DefaultsFor(first.variant);
-    apply(c);
+    const Flag* algo_flag = nullptr;
+    for (const auto& f : flags) {
+      if (f->key == "algo" && f->option->count() > 0) algo_flag = f.get();
+    }
+    RunConfig c(algo_flag != nullptr ? algo_flag->text : "bsac");
+    if (!config_file.empty()) ApplyToml(ReadText(config_file), config_file, c);
+    if (algo_flag != nullptr) c.Set("algo", algo_flag->text, "--algo: ");
+    for (const auto& f : flags) {
+      if (f->option->count() == 0 || f.get() == algo_flag) continue;
+      const std::string where = algo::FlagOf(f->key) + ": ";
+      c.Set(f->key, algo::ParseSetting(f->type, f->text, where), where);
+    }
+    c.ResolveImplied();
     if (quiet) c.verbosity = 0;
     if (verbose) c.verbosity = 2;
     return c;
@@ -217,8 +221,9 @@ int RunCli(int argc, const char* const* argv, const vecenv::MujocoVersion& mujoc
     out << VersionText(mujoco);
     return 0;
   } catch (const CLI::ParseError& e) {
-    // CLI11 sends --help to stdout (exit 0) and real errors to stderr (non-zero).
-    return app.exit(e, out, err);
+    // CLI11 sends --help to stdout (exit 0) and real errors to stderr; every input error exits
+    // 2, as those found after parsing do.
+    return app.exit(e, out, err) == 0 ? 0 : 2;
   }
 
   try {

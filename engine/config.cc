@@ -2,114 +2,130 @@
 
 #include <toml++/toml.h>
 
-#include <cmath>
+#include <algorithm>
 #include <sstream>
 #include <stdexcept>
 #include <thread>
 
-namespace bsac::engine {
-namespace {
+#include "algo/registry.h"
 
-// One table of every key: name -> how to read and write it.
-template <typename Fn>
-void ForEachField(RunConfig& c, Fn&& fn) {
-  fn("env", c.env);
-  fn("bsn", c.bsn);
-  fn("steps", c.steps);
-  fn("seed", c.seed);
-  fn("out", c.out);
-  fn("envs", c.envs);
-  fn("threads", c.threads);
-  fn("updates_per_step", c.updates_per_step);
-  fn("random_steps", c.random_steps);
-  fn("truncation_as_termination", c.truncation_as_termination);
-  fn("hidden", c.hidden);
-  fn("batch", c.batch);
-  fn("replay_capacity", c.replay_capacity);
-  fn("gamma", c.gamma);
-  fn("tau", c.tau);
-  fn("actor_lr", c.actor_lr);
-  fn("critic_lr", c.critic_lr);
-  fn("alpha_lr", c.alpha_lr);
-  fn("entropy_weighting", c.entropy_weighting);
-  fn("variant", c.variant);
-  fn("reward_scale", c.reward_scale);
-  fn("auto_alpha", c.auto_alpha);
-  fn("initial_alpha", c.initial_alpha);
-  fn("max_grad_norm", c.max_grad_norm);
-  fn("shard_size", c.shard_size);
-  fn("eval_every", c.eval_every);
-  fn("eval_episodes", c.eval_episodes);
-  fn("keep_checkpoints", c.keep_checkpoints);
-  fn("save_replay", c.save_replay);
-  fn("log_every_seconds", c.log_every_seconds);
-  fn("verbosity", c.verbosity);
+namespace bsac::engine {
+
+const algo::SettingsTable<EngineSettings>& EngineSettingsTable() {
+  using C = EngineSettings;
+  using algo::AtLeast;
+  using algo::InRange;
+  using algo::Positive;
+  static const algo::SettingsTable<C> table =
+      algo::SettingsTable<C>()
+          .Add("env", &C::env, "task, e.g. Hopper-v2 (see `bsac envs`)")
+          .Add("algo", &C::algo, "algorithm: bsac (BSAC; --bsn sac for SAC)")
+          .Add("steps", &C::steps, "env steps in total", Positive<int64_t>())
+          .Add("seed", &C::seed, "seed of every random draw")
+          .Add("out", &C::out, "run folder (created; must not hold a run)",
+               {[](const std::string& s) { return !s.empty(); }, "given (the run folder)"})
+          .Add("envs", &C::envs, "environments stepped together", InRange(1, 4096))
+          .Add("threads", &C::threads, "threads (0: all cores)", AtLeast(0))
+          .Add("truncation_as_termination", &C::truncation_as_termination,
+               "stop bootstrapping at time limits too (the reference repository's behaviour)")
+          .Add("eval_every", &C::eval_every, "env steps between evaluations and checkpoints",
+               Positive<int64_t>())
+          .Add("eval_episodes", &C::eval_episodes, "episodes per evaluation (0: none)",
+               InRange(0, 1000))
+          .Add("keep_checkpoints", &C::keep_checkpoints, "checkpoints kept (plus the best)",
+               AtLeast(1))
+          .Add("save_replay", &C::save_replay, "dump the replay buffer with checkpoints")
+          .Add("log_every_seconds", &C::log_every_seconds,
+               "seconds between log lines without a terminal", Positive<double>(),
+               {"--log-every"})
+          .Add("verbosity", &C::verbosity, "0 quiet, 1 normal, 2 verbose (also -q, -v)",
+               InRange(0, 2));
+  return table;
 }
 
-void Require(bool ok, const std::string& what) {
-  if (!ok) throw std::invalid_argument("configuration: " + what);
+namespace {
+
+const algo::SettingsTable<EngineSettings>::Entry* EngineEntry(const std::string& key) {
+  for (const auto& e : EngineSettingsTable().entries()) {
+    if (e.desc.key == key) return &e;
+  }
+  return nullptr;
+}
+
+std::string EngineKeys() {
+  std::string s;
+  for (const auto& e : EngineSettingsTable().entries()) s += (s.empty() ? "" : ", ") + e.desc.key;
+  return s;
 }
 
 }  // namespace
 
-void RunConfig::Validate() const {
-  Require(steps > 0, "steps must be positive");
-  Require(envs >= 1 && envs <= 4096, "envs must be in 1..4096, got " + std::to_string(envs));
-  Require(threads >= 0, "threads must be >= 0 (0: all cores)");
-  Require(updates_per_step >= 0, "updates_per_step must be >= 0");
-  Require(random_steps >= 0, "random_steps must be >= 0");
-  Require(hidden > 0 && hidden % 16 == 0, "hidden must be a positive multiple of 16, got " +
-                                              std::to_string(hidden));
-  Require(batch > 0, "batch must be positive");
-  Require(replay_capacity >= batch, "replay_capacity must be at least batch");
-  Require(gamma >= 0 && gamma <= 1, "gamma must be in [0, 1]");
-  Require(tau > 0 && tau <= 1, "tau must be in (0, 1]");
-  Require(actor_lr > 0 && critic_lr > 0 && alpha_lr > 0, "learning rates must be positive");
-  Require(initial_alpha > 0, "initial_alpha must be positive");
-  Require(shard_size >= 0, "shard_size must be positive, or 0 for the default");
-  Require(eval_every > 0, "eval_every must be positive");
-  Require(eval_episodes >= 0 && eval_episodes <= 1000, "eval_episodes must be in 0..1000");
-  Require(keep_checkpoints >= 1, "keep_checkpoints must be at least 1");
-  Require(log_every_seconds > 0, "log_every_seconds must be positive");
-  Require(!out.empty(), "out (the run folder) must be given");
-  Require(std::isfinite(reward_scale) && reward_scale > 0, "reward_scale must be positive and finite");
-  algo::ParseEntropyWeighting(entropy_weighting);  // throws for an unknown name
-  algo::ParseVariant(variant);
+RunConfig::RunConfig(const std::string& algo)
+    : learner_(algo::FindAlgorithm(algo).defaults()) {
+  this->algo = algo;
 }
 
-algo::BsacConfig RunConfig::LearnerConfig() const {
-  algo::BsacConfig c;
-  c.hidden = hidden;
-  c.gamma = gamma;
-  c.tau = tau;
-  c.actor_lr = actor_lr;
-  c.critic_lr = critic_lr;
-  c.alpha_lr = alpha_lr;
-  c.max_grad_norm = max_grad_norm;
-  c.weighting = algo::ParseEntropyWeighting(entropy_weighting);
-  c.variant = algo::ParseVariant(variant);
-  c.reward_scale = reward_scale;
-  c.auto_alpha = auto_alpha;
-  c.initial_alpha = initial_alpha;
-  c.shard_size = shard_size;
-  c.seed = seed;
-  return c;
-}
+RunConfig::RunConfig(const RunConfig& other)
+    : EngineSettings(other), learner_(other.learner_->Clone()) {}
 
-RunConfig DefaultsFor(const std::string& variant) {
-  RunConfig c;
-  c.variant = variant;
-  if (variant == "v-network") {
-    c.reward_scale = 2.0;
-    c.auto_alpha = false;
+RunConfig& RunConfig::operator=(const RunConfig& other) {
+  if (this != &other) {
+    EngineSettings::operator=(other);
+    learner_ = other.learner_->Clone();
   }
-  return c;
+  return *this;
 }
 
-int RunConfig::ResolvedThreads() const {
-  if (threads > 0) return threads;
-  return std::max(1u, std::thread::hardware_concurrency());
+RunConfig::~RunConfig() = default;
+
+void RunConfig::Set(const std::string& key, const algo::SettingValue& value,
+                    const std::string& where) {
+  if (const auto* e = EngineEntry(key)) {
+    const algo::SettingValue v = algo::Coerce(e->desc, value, where);
+    if (key == "algo") {
+      const std::string& name = std::get<std::string>(v);
+      const algo::Algorithm& a = algo::FindAlgorithm(name);  // throws, listing the known ones
+      if (name != algo) learner_ = a.defaults();
+    }
+    e->set(*this, v, where);
+    return;
+  }
+  if (learner_->Find(key) != nullptr) {
+    learner_->Set(key, value, where);
+    return;
+  }
+  for (const auto& a : algo::Algorithms()) {
+    if (a.name != algo && a.defaults()->Find(key) != nullptr) {
+      throw std::invalid_argument(where + "'" + key + "' is a setting of algorithm '" + a.name +
+                                  "' and does not apply to '" + algo + "'");
+    }
+  }
+  throw std::invalid_argument(where + "unknown key '" + key + "'; known keys: " + EngineKeys() +
+                              ", " + learner_->KeyList());
 }
+
+algo::SettingValue RunConfig::Get(const std::string& key) const {
+  if (const auto* e = EngineEntry(key)) return e->get(*this);
+  return learner_->Get(key);
+}
+
+void RunConfig::ResolveImplied() { learner_->ResolveImplied(); }
+
+void RunConfig::Validate() const {
+  for (const auto& e : EngineSettingsTable().entries()) {
+    if (!e.check) continue;
+    const std::string what = e.check(*this);
+    if (!what.empty()) throw std::invalid_argument("configuration: " + what);
+  }
+  learner_->Validate();
+}
+
+int ResolvedThreads(const EngineSettings& settings) {
+  if (settings.threads > 0) return settings.threads;
+  return static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+}
+
+int RunConfig::ResolvedThreads() const { return engine::ResolvedThreads(*this); }
 
 void ApplyToml(const std::string& text, const std::string& source, RunConfig& config) {
   toml::table table;
@@ -121,57 +137,31 @@ void ApplyToml(const std::string& text, const std::string& source, RunConfig& co
       << e.description();
     throw std::invalid_argument(s.str());
   }
-  std::string known;
-  ForEachField(config, [&](const char* name, auto&) { known += (known.empty() ? "" : ", ") + std::string(name); });
+  const std::string where = "config " + source + ": ";
+  const auto value_of = [&](const std::string& key, const toml::node& node) {
+    if (const auto v = node.value_exact<bool>()) return algo::SettingValue(*v);
+    if (const auto v = node.value_exact<int64_t>()) return algo::SettingValue(*v);
+    if (const auto v = node.value_exact<double>()) return algo::SettingValue(*v);
+    if (const auto v = node.value_exact<std::string>()) return algo::SettingValue(*v);
+    throw std::invalid_argument(where + "'" + key + "' must be a single value, not a " +
+                                (node.is_table() ? "table" : node.is_array() ? "list" : "date"));
+  };
+  // The algorithm first: it decides which other keys exist.
+  if (const toml::node* a = table.get("algo")) config.Set("algo", value_of("algo", *a), where);
   for (const auto& [key, node] : table) {
-    bool found = false;
-    ForEachField(config, [&](const char* name, auto& field) {
-      if (key.str() != name) return;
-      found = true;
-      using T = std::decay_t<decltype(field)>;
-      const std::string where = "config " + source + ": '" + std::string(name) + "' ";
-      if constexpr (std::is_same_v<T, bool>) {
-        const auto v = node.value_exact<bool>();
-        if (!v) throw std::invalid_argument(where + "must be true or false");
-        field = *v;
-      } else if constexpr (std::is_integral_v<T>) {
-        const auto v = node.value_exact<int64_t>();
-        if (!v) throw std::invalid_argument(where + "must be an integer");
-        if constexpr (std::is_unsigned_v<T>) {
-          if (*v < 0) throw std::invalid_argument(where + "must not be negative");
-        }
-        field = static_cast<T>(*v);
-      } else if constexpr (std::is_floating_point_v<T>) {
-        const auto v = node.value<double>();  // integers are accepted for floats
-        if (!v) throw std::invalid_argument(where + "must be a number");
-        field = *v;
-      } else {
-        const auto v = node.value_exact<std::string>();
-        if (!v) throw std::invalid_argument(where + "must be a string");
-        field = *v;
-      }
-    });
-    if (!found) {
-      throw std::invalid_argument("config " + source + ": unknown key '" + std::string(key.str()) +
-                                  "'; known keys: " + known);
-    }
+    const std::string k(key.str());
+    if (k != "algo") config.Set(k, value_of(k, node), where);
   }
+  config.ResolveImplied();
 }
 
 std::string ToToml(const RunConfig& config) {
-  RunConfig copy = config;
-  toml::table table;
-  ForEachField(copy, [&](const char* name, auto& field) {
-    using T = std::decay_t<decltype(field)>;
-    if constexpr (std::is_same_v<T, uint64_t>) {
-      table.insert(name, static_cast<int64_t>(field));
-    } else {
-      table.insert(name, field);
-    }
-  });
-  std::ostringstream s;
-  s << "# bsac run configuration (resolved: file and flags applied)\n" << table << "\n";
-  return s.str();
+  std::string s = "# bsac run configuration (resolved: file and flags applied)\n";
+  for (const auto& e : EngineSettingsTable().entries()) {
+    s += e.desc.key + " = " + algo::FormatSetting(e.get(config)) + "\n";
+  }
+  s += "\n# algorithm '" + config.algo + "'\n" + config.learner().ToTomlLines();
+  return s;
 }
 
 }  // namespace bsac::engine

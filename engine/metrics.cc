@@ -10,29 +10,18 @@
 namespace bsac::engine {
 namespace {
 constexpr const char* kFixedHeader =
-    "kind,step,wall_seconds,episode,return,length,eval_std,eval_min,eval_max,critic_loss,"
-    "actor_loss,alpha_loss,mean_q";
+    "kind,step,wall_seconds,episode,return,length,eval_std,eval_min,eval_max";
 }
 
-MetricsFile::MetricsFile(const std::string& path, const std::vector<std::string>& node_names,
-                         int temperatures, bool with_value_loss)
-    : path_(path),
-      nodes_(static_cast<int>(node_names.size())),
-      temperatures_(temperatures),
-      with_value_loss_(with_value_loss) {
+MetricsFile::MetricsFile(const std::string& path, const std::vector<std::string>& learner_columns)
+    : path_(path), columns_(learner_columns.size()) {
   struct stat st {};
   const bool fresh = stat(path.c_str(), &st) != 0 || st.st_size == 0;
   file_ = std::fopen(path.c_str(), "a");
   if (file_ == nullptr) throw std::runtime_error("cannot write metrics file " + path);
   if (fresh) {
     std::string header = kFixedHeader;
-    if (with_value_loss) header += ",value_loss";
-    if (temperatures == 1) {
-      header += ",alpha";
-    } else {
-      for (const auto& n : node_names) header += ",alpha_" + n;
-    }
-    for (const auto& n : node_names) header += ",entropy_" + n;
+    for (const auto& c : learner_columns) header += "," + c;
     header += ",updates_per_s,env_steps_per_s\n";
     std::fputs(header.c_str(), file_);
     std::fflush(file_);
@@ -44,16 +33,11 @@ MetricsFile::~MetricsFile() {
 }
 
 void MetricsFile::Write(const MetricsRow& r) {
-  std::string line = fmt::format("{},{},{:.3f},{},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g}",
-                                 r.kind, r.step, r.wall_seconds, r.episode, r.value, r.length,
-                                 r.eval_std, r.eval_min, r.eval_max, r.critic_loss, r.actor_loss,
-                                 r.alpha_loss, r.mean_q);
-  if (with_value_loss_) line += fmt::format(",{:.6g}", r.value_loss);
-  for (int i = 0; i < temperatures_; ++i) {
-    line += fmt::format(",{:.6g}", i < static_cast<int>(r.alpha.size()) ? r.alpha[i] : 0.0);
-  }
-  for (int i = 0; i < nodes_; ++i) {
-    line += fmt::format(",{:.6g}", i < static_cast<int>(r.entropy.size()) ? r.entropy[i] : 0.0);
+  std::string line = fmt::format("{},{},{:.3f},{},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g}", r.kind,
+                                 r.step, r.wall_seconds, r.episode, r.value, r.length, r.eval_std,
+                                 r.eval_min, r.eval_max);
+  for (size_t i = 0; i < columns_; ++i) {
+    line += fmt::format(",{:.6g}", i < r.learner.size() ? r.learner[i] : 0.0);
   }
   line += fmt::format(",{:.4g},{:.4g}\n", r.updates_per_second, r.env_steps_per_second);
   std::fputs(line.c_str(), file_);

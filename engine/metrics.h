@@ -16,20 +16,15 @@ struct MetricsRow {
   double value = 0;            // train: the episode's return; eval: mean return
   double length = 0;           // train: episode length; eval: mean length
   double eval_std = 0, eval_min = 0, eval_max = 0;
-  double critic_loss = 0, actor_loss = 0, alpha_loss = 0, mean_q = 0;
-  double value_loss = 0;       // the V-network variant's L_V
-  std::vector<double> alpha;   // one, or one per node
-  std::vector<double> entropy; // per node
+  std::vector<double> learner; // the learner's metrics of its last update, one per column
   double updates_per_second = 0, env_steps_per_second = 0;
 };
 
 class MetricsFile {
  public:
-  // Opens `path` for appending (writing the header when the file is new or empty). Column names
-  // of the temperatures and node entropies come from `node_names`; with_value_loss adds the
-  // column value_loss after mean_q (the V-network variant).
-  MetricsFile(const std::string& path, const std::vector<std::string>& node_names,
-              int temperatures, bool with_value_loss = false);
+  // Opens `path` for appending (writing the header when the file is new or empty): the fixed
+  // columns, then `learner_columns` (algo::Learner::MetricColumns), then the two rates.
+  MetricsFile(const std::string& path, const std::vector<std::string>& learner_columns);
   ~MetricsFile();
   MetricsFile(const MetricsFile&) = delete;
   MetricsFile& operator=(const MetricsFile&) = delete;
@@ -39,8 +34,7 @@ class MetricsFile {
  private:
   std::string path_;
   std::FILE* file_ = nullptr;
-  int nodes_ = 0, temperatures_ = 0;
-  bool with_value_loss_ = false;
+  size_t columns_ = 0;
 };
 
 // Parsed columns of a metrics.csv, for plots: rows of one kind, as (step, value).

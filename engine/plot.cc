@@ -11,6 +11,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "algo/registry.h"
 #include "engine/config.h"
 #include "engine/metrics.h"
 
@@ -139,7 +140,7 @@ std::vector<PlotSeries> GroupRuns(const std::vector<std::string>& runs) {
     std::stringstream text;
     text << in.rdbuf();
     ApplyToml(text.str(), config.string(), c);
-    const std::string label = c.env + " " + c.bsn;
+    const std::string label = c.env + " " + algo::FindAlgorithm(c.algo).label(c.learner());
     auto it = std::find_if(out.begin(), out.end(), [&](const PlotSeries& s) { return s.label == label; });
     if (it == out.end()) {
       out.push_back({label, {run}});

@@ -4,10 +4,8 @@
 #include <stdexcept>
 #include <vector>
 
-#include "algo/bsac.h"
-#include "engine/checkpoint.h"
-#include "engine/config.h"
-#include "engine/trainer.h"
+#include "algo/learner.h"
+#include "engine/policy.h"
 #include "io/rollout_file.h"
 #include "kernels/rng.h"
 #include "vecenv/registry.h"
@@ -22,10 +20,11 @@ int64_t RunRollout(const RolloutOptions& options) {
   if (options.steps <= 0) throw std::invalid_argument("rollout: --steps must be positive");
   if (options.out.empty()) throw std::invalid_argument("rollout: --out FILE.h5 is required");
   std::string task = options.env;
-  std::unique_ptr<algo::BsacLearner> policy;
+  std::unique_ptr<algo::Learner> policy;
   if (!options.checkpoint.empty()) {
-    if (task.empty()) task = ReadCheckpointInfo(options.checkpoint).task_id;
-    policy = LoadPolicy(options.checkpoint, options.env, options.seed, 1);
+    LoadedPolicy loaded = LoadPolicy(options.checkpoint, options.env, options.seed, 1);
+    task = loaded.task;
+    policy = std::move(loaded.learner);
   } else if (task.empty()) {
     throw std::invalid_argument("rollout: give --env TASK (or --checkpoint FILE)");
   }

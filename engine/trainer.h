@@ -1,11 +1,14 @@
-// The trainer: collect with the pool, learn from the replay, evaluate, write metrics, pictures
-// and checkpoints.
+// The trainer: collect with the pool, let the learner learn, evaluate, write metrics, pictures
+// and checkpoints. It reaches the algorithm only through algo::Learner and its registry entry.
 //
-// Data flow of one iteration (E envs):
-//   obs[E x O] -> actions (uniform before learning starts, else BsacLearner::Act) -> scale to
-//   the task's bounds -> Pool::Step -> ReplayBuffer::Add -> updates_per_step * E x
-//   (ReplayBuffer::Sample -> BsacLearner::Update) -> every eval_every steps: Evaluate,
-//   metrics.csv, learning_curve.png, checkpoint.
+// Data flow of one iteration (E envs), the named steps of Loop:
+//   Collect:  obs[E x O] -> Learner::Explore (warm-up or policy, tanh space) -> scale to the
+//             task's bounds -> Pool::Step -> Learner::Observe
+//   Learn:    Learner::Learn (the updates due by now; a non-finite loss stops the run)
+//   Record:   finished training episodes -> metrics.csv
+//   Evaluate and save, every eval_every steps: deterministic evaluation, metrics.csv,
+//             learning_curve.png, checkpoint (and replay dump)
+//   Stop:     on SIGINT/SIGTERM, a checkpoint and the resume command
 // Every random draw is a pure function of (seed, step or update index), so a run is
 // reproducible for a given seed and thread count, and resumable exactly from a checkpoint with
 // its replay dump.
@@ -14,38 +17,23 @@
 #include <cstdio>
 #include <memory>
 #include <string>
-#include <vector>
 
 #include "engine/config.h"
+#include "engine/policy.h"
 
 namespace bsac::engine {
-
-struct EvalResult {
-  std::vector<double> returns, lengths;
-  double mean = 0, std = 0, min = 0, max = 0, mean_length = 0;
-};
 
 // Exit codes of Run().
 inline constexpr int kExitDone = 0;       // finished, or stopped by a signal with a checkpoint
 inline constexpr int kExitDiverged = 3;   // NaN or infinity in a loss or the parameters
 
-// The policy of a checkpoint (for `bsac rollout`), on `task` (empty: the checkpoint's task),
-// its exploration noise seeded with `seed`.
-std::unique_ptr<algo::BsacLearner> LoadPolicy(const std::string& checkpoint, const std::string& task,
-                                              uint64_t seed, int threads);
-
-// `bsac eval`: loads a checkpoint and evaluates its deterministic policy on `episodes` episodes
-// of `task` (empty: the checkpoint's task).
-EvalResult EvaluateCheckpoint(const std::string& checkpoint, int episodes, const std::string& task,
-                              uint64_t seed, int threads);
-
 class Trainer {
  public:
-  // Checks the configuration, the task and the BSN against each other; throws
-  // std::invalid_argument with what to change. Creates nothing yet. The BSN is config.bsn (a
-  // preset or a spec file), or `bsn_toml` when given: the spec a checkpoint carries, so that
-  // resuming or evaluating never depends on a spec file that may have moved or changed.
-  Trainer(RunConfig config, std::FILE* log, const std::string& bsn_toml = "");
+  // Checks the configuration, the task and the algorithm's settings (e.g. the BSN) against each
+  // other; throws std::invalid_argument with what to change. Creates nothing yet.
+  // `structure_toml`: the structure (BSN) a checkpoint carries, so that resuming never depends
+  // on a spec file that may have moved or changed; empty: from the settings.
+  Trainer(RunConfig config, std::FILE* log, const std::string& structure_toml = "");
   ~Trainer();
 
   // A new run into config.out (which must not hold a run already).
@@ -62,20 +50,23 @@ class Trainer {
     int64_t env_steps = 0, updates = 0;
   };
   const Throughput& throughput() const;
-  // Deterministic evaluation of the current actor on `episodes` fresh episodes.
-  EvalResult Evaluate(int episodes, uint64_t eval_index);
 
   struct State;  // defined in trainer.cc
 
  private:
-  friend EvalResult EvaluateCheckpoint(const std::string&, int, const std::string&, uint64_t, int);
-  friend std::unique_ptr<algo::BsacLearner> LoadPolicy(const std::string&, const std::string&,
-                                                       uint64_t, int);
   std::unique_ptr<State> s_;
   int Loop();
-  // Writes checkpoint (and replay dump) for the current state; `session_seconds` of this session.
-  void Checkpoint(double session_seconds);
+  void Build();
+  void OpenOutputs();
+  void Collect();
+  bool Learn();              // false: diverged (reported)
+  void RecordEpisodes();
+  bool EvaluateAndSave();    // false: diverged (reported)
+  int Stop();
+  int Finish();
+  // Writes checkpoint (and replay dump) for the current state.
+  void Checkpoint();
+  void Restore(const std::string& checkpoint);
 };
-
 
 }  // namespace bsac::engine

@@ -14,6 +14,9 @@
 #include <random>
 #include <sstream>
 
+#include "algo/bsac.h"
+#include "engine/checkpoint_keeper.h"
+#include "engine/replay_io.h"
 #include "io/h5_file.h"
 #include "tests/support/process.h"
 
@@ -299,7 +302,7 @@ TEST_F(CheckpointTest, RejectsOtherTasksBsnsAndLayoutsWithoutTouchingTheLearner)
   auto sac = MakeLearner(8, algo::MakeBsnPreset("sac", kActions));
   ExpectError([&] { LoadCheckpoint(path, *sac, nullptr); }, "another BSN");
   auto per_node = MakeLearner(8, Spec3(), algo::EntropyWeighting::kPerNode);
-  ExpectError([&] { LoadCheckpoint(path, *per_node, nullptr); }, "/optimizer/alpha/m");
+  ExpectError([&] { LoadCheckpoint(path, *per_node, nullptr); }, "/temperature/log_alpha");
   {
     algo::BsacConfig config;
     config.hidden = 32;

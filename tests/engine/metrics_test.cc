@@ -13,13 +13,12 @@ namespace {
 TEST(MetricsFile, RowsAreOnDiskAsSoonAsWritten) {
   const std::string path = ::testing::TempDir() + "/metrics_test.csv";
   std::filesystem::remove(path);
-  MetricsFile file(path, {"hip", "knee"}, 1);
+  MetricsFile file(path, {"critic_loss", "alpha", "entropy_hip", "entropy_knee"});
   MetricsRow row;
   row.kind = "train";
   row.step = 120;
   row.value = 55.5;
-  row.entropy = {0.5, -0.25};
-  row.alpha = {0.2};
+  row.learner = {1.5, 0.2, 0.5, -0.25};
   file.Write(row);
   row.kind = "eval";
   row.step = 5000;
@@ -36,7 +35,12 @@ TEST(MetricsFile, RowsAreOnDiskAsSoonAsWritten) {
   std::ifstream in(path);
   std::string header;
   std::getline(in, header);
-  EXPECT_NE(header.find("alpha,entropy_hip,entropy_knee"), std::string::npos) << header;
+  EXPECT_EQ(header,
+            "kind,step,wall_seconds,episode,return,length,eval_std,eval_min,eval_max,critic_loss,"
+            "alpha,entropy_hip,entropy_knee,updates_per_s,env_steps_per_s");
+  std::string first;
+  std::getline(in, first);
+  EXPECT_EQ(first, "train,120,0.000,0,55.5,0,0,0,0,1.5,0.2,0.5,-0.25,0,0");
 }
 
 TEST(MetricsFile, ForeignFileIsRejected) {

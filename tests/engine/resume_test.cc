@@ -16,6 +16,7 @@
 
 #include "algo/bsac.h"
 #include "engine/checkpoint.h"
+#include "engine/checkpoint_keeper.h"
 #include "engine/config.h"
 #include "tests/support/process.h"
 
@@ -48,8 +49,9 @@ std::vector<float> FinalParameters(const fs::path& run) {
   const CheckpointInfo info = ReadCheckpointInfo(*latest);
   RunConfig config;
   ApplyToml(info.config_toml, "config", config);
+  algo::BsacConfig c = algo::SettingsOf<algo::BsacConfig>(config.learner());
   algo::BsacLearner learner(algo::ParseBsnToml(info.bsn_toml, 3, "checkpoint"), 11, {1, 1, 1},
-                            config.LearnerConfig(), 1);
+                            c, 1);
   LoadCheckpoint(*latest, learner, nullptr);
   std::vector<float> all;
   for (auto* a : {&learner.actor_params(), &learner.critic_params(), &learner.critic_target_params()}) {

@@ -27,15 +27,16 @@ fs::path FreshDir(const std::string& name) {
 RunConfig SmallHopper(const fs::path& out) {
   RunConfig c;
   c.env = "Hopper-v2";
-  c.bsn = "hopper-3p";
-  c.hidden = 64;
-  c.batch = 128;
+  c.Set("bsn", std::string("hopper-3p"));
+  c.Set("hidden", int64_t{64});
+  c.Set("batch", int64_t{128});
   c.steps = 6000;
-  c.random_steps = 1000;
+  c.Set("random_steps", int64_t{1000});
   c.eval_every = 3000;
   c.eval_episodes = 5;
   c.threads = 2;
-  c.actor_lr = c.critic_lr = 1e-3;
+  c.Set("actor_lr", 1e-3);
+  c.Set("critic_lr", 1e-3);
   c.out = out.string();
   c.verbosity = 0;
   return c;
@@ -70,7 +71,7 @@ TEST(Trainer, SameSeedSameMetrics) {
     const fs::path dir = FreshDir(name);
     RunConfig c = SmallHopper(dir);
     c.steps = 1600;
-    c.random_steps = 800;
+    c.Set("random_steps", int64_t{800});
     c.eval_every = 800;
     Trainer(c, stdout).Run();
     Curve eval, train;
@@ -95,9 +96,9 @@ TEST(BsacTrain, ValueNetworkVariantRunsWithThePapersDefaults) {
   RunConfig c;
   std::ifstream in(dir / "config.toml");
   ApplyToml(std::string(std::istreambuf_iterator<char>(in), {}), "config.toml", c);
-  EXPECT_EQ(c.variant, "v-network");
-  EXPECT_EQ(c.reward_scale, 2.0);
-  EXPECT_FALSE(c.auto_alpha);
+  EXPECT_EQ(std::get<std::string>(c.Get("variant")), "v-network");
+  EXPECT_EQ(std::get<double>(c.Get("reward_scale")), 2.0);
+  EXPECT_FALSE(std::get<bool>(c.Get("auto_alpha")));
   std::ifstream metrics(dir / "metrics.csv");
   std::string header, row, last;
   std::getline(metrics, header);
@@ -116,8 +117,8 @@ TEST(BsacTrain, ValueNetworkVariantRunsWithThePapersDefaults) {
   RunConfig c2;
   std::ifstream in2(dir2 / "config.toml");
   ApplyToml(std::string(std::istreambuf_iterator<char>(in2), {}), "config.toml", c2);
-  EXPECT_EQ(c2.reward_scale, 5.0);
-  EXPECT_TRUE(c2.auto_alpha);
+  EXPECT_EQ(std::get<double>(c2.Get("reward_scale")), 5.0);
+  EXPECT_TRUE(std::get<bool>(c2.Get("auto_alpha")));
   // And evaluates from its checkpoint (the learner is rebuilt from the file's configuration).
   const auto eval = RunProcess({BsacBinary(), "eval", (dir / "checkpoints" / "best.h5").string(),
                                 "--episodes", "1"});
@@ -167,7 +168,7 @@ TEST(BsacEval, EvaluatesACheckpointAndRejectsAnotherTask) {
   const fs::path dir = FreshDir("trainer_eval");
   RunConfig c = SmallHopper(dir);
   c.steps = 1200;
-  c.random_steps = 600;
+  c.Set("random_steps", int64_t{600});
   c.eval_every = 600;
   ASSERT_EQ(Trainer(c, stdout).Run(), kExitDone);
   const std::string best = (dir / "checkpoints" / "best.h5").string();
@@ -189,9 +190,9 @@ TEST(BsacEval, UsesTheCheckpointsBsnNotTheSpecFile) {
   std::ofstream(spec) << "name = \"two-part\"\n[[node]]\nname = \"hip\"\nactions = [0]\n"
                          "[[node]]\nname = \"rest\"\nactions = [1, 2]\nparents = [\"hip\"]\n";
   RunConfig c = SmallHopper(dir);
-  c.bsn = spec.string();
+  c.Set("bsn", spec.string());
   c.steps = 800;
-  c.random_steps = 600;
+  c.Set("random_steps", int64_t{600});
   c.eval_every = 800;
   ASSERT_EQ(Trainer(c, stdout).Run(), kExitDone);
   fs::remove(spec);

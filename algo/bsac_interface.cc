@@ -1,0 +1,270 @@
+// BSAC (and SAC, the one-node BSN) behind the Learner interface: its settings table, its
+// registry entry, and the collection side (replay, warm-up, update schedule).
+#include <cmath>
+#include <stdexcept>
+
+#include "algo/bsac.h"
+#include "algo/registry.h"
+#include "kernels/rng.h"
+
+namespace bsac::algo {
+namespace {
+
+// Stream ids of the exploration draws (the updates use their own, by update index).
+constexpr uint64_t kRandomActionStream = 0x52414e44;  // warm-up actions, by step
+constexpr uint64_t kPolicyStreamBase = 1ull << 40;    // exploration noise of step t: base + t
+
+BsnSpec SpecFor(const BsacConfig& c, const LearnerContext& ctx) {
+  return ctx.structure_toml.empty() ? LoadBsn(c.bsn, ctx.action_size)
+                                    : ParseBsnToml(ctx.structure_toml, ctx.action_size, c.bsn);
+}
+
+}  // namespace
+
+const SettingsTable<BsacConfig>& BsacSettingsTable() {
+  using C = BsacConfig;
+  static const SettingsTable<C> table =
+      SettingsTable<C>()
+          .Add("bsn", &C::bsn, "BSN preset (see `bsac bsn list`; sac: plain SAC) or TOML spec file")
+          .Add("updates_per_step", &C::updates_per_step, "gradient updates per env step",
+               AtLeast(0.0))
+          .Add("random_steps", &C::random_steps, "uniform-random steps before learning",
+               AtLeast<int64_t>(0))
+          .Add("hidden", &C::hidden, "hidden width of every network (multiple of 16)",
+               {[](const int& h) { return h > 0 && h % 16 == 0; }, "a positive multiple of 16"})
+          .Add("batch", &C::batch, "minibatch size", Positive<int>())
+          .Add("replay_capacity", &C::replay_capacity, "replay capacity in transitions",
+               Positive<int64_t>(), {"--replay"})
+          .Add("gamma", &C::gamma, "discount", InRange(0.0, 1.0))
+          .Add("tau", &C::tau, "target smoothing coefficient, in (0, 1]",
+               {[](const double& t) { return t > 0 && t <= 1; }, "in (0, 1]"})
+          .Add("actor_lr", &C::actor_lr, "actor learning rate", Positive<double>())
+          .Add("critic_lr", &C::critic_lr, "critic (and value) learning rate", Positive<double>())
+          .Add("alpha_lr", &C::alpha_lr, "temperature learning rate", Positive<double>())
+          .Choice("entropy_weighting", &C::weighting,
+                  {{"mean", EntropyWeighting::kMean},
+                   {"sum", EntropyWeighting::kSum},
+                   {"per-node", EntropyWeighting::kPerNode}},
+                  "mean (the paper: alpha/m per node), sum, or per-node temperatures")
+          .Choice("variant", &C::variant,
+                  {{"target-q", Variant::kTargetQ}, {"v-network", Variant::kValueNetwork}},
+                  "target-q (SAC v2) or v-network (the paper's: V net, reward scale 2, fixed "
+                  "temperature)")
+          .Add("reward_scale", &C::reward_scale,
+               "rewards are multiplied by this in the critic target (v-network's default: 2)",
+               {[](const double& k) { return std::isfinite(k) && k > 0; }, "positive and finite"})
+          .Add("auto_alpha", &C::auto_alpha, "tune the temperature (v-network's default: false)")
+          .Add("initial_alpha", &C::initial_alpha, "initial (or fixed) temperature",
+               Positive<double>(), {"--alpha"})
+          .Add("max_grad_norm", &C::max_grad_norm, "gradient-norm clipping, 0: off", AtLeast(0.0))
+          .Add("shard_size", &C::shard_size,
+               "samples per update shard, fixed across thread counts (0: 128, or batch/4 above "
+               "512)",
+               AtLeast(0))
+          .Check([](const C& c) {
+            return c.replay_capacity >= c.batch ? std::string()
+                                                : "replay_capacity must be at least batch";
+          })
+          .Implies("variant", std::string("v-network"),
+                   {{"reward_scale", 2.0}, {"auto_alpha", false}});
+  return table;
+}
+
+Algorithm BsacAlgorithm() {
+  Algorithm a;
+  a.name = "bsac";
+  a.summary = "Bayesian Soft Actor-Critic over a BSN actor (--bsn sac: SAC)";
+  a.defaults = [] { return BsacSettingsTable().Make(); };
+  a.label = [](const Settings& s) { return SettingsOf<BsacConfig>(s).bsn; };
+  a.check = [](const Settings& s, const LearnerContext& ctx) {
+    SpecFor(SettingsOf<BsacConfig>(s), ctx);
+  };
+  a.create = [](const Settings& s, const LearnerContext& ctx) -> std::unique_ptr<Learner> {
+    BsacConfig c = SettingsOf<BsacConfig>(s);
+    c.seed = ctx.seed;
+    return std::make_unique<BsacLearner>(SpecFor(c, ctx), ctx.obs_size, ctx.action_scale, c,
+                                         ctx.threads, ctx.num_envs);
+  };
+  return a;
+}
+
+std::string BsacLearner::Summary() const {
+  const BsnSpec& s = actor_.spec();
+  const std::string temperature =
+      config_.auto_alpha ? "tuned" : "fixed at " + FormatSetting(config_.initial_alpha);
+  return std::string(s.num_nodes() == 1 ? "SAC" : "BSAC") + " with BSN '" + s.name() + "' (" +
+         std::to_string(s.num_nodes()) + " nodes), critic variant " + ToString(config_.variant) +
+         " (reward scale " + FormatSetting(config_.reward_scale) + ", temperature " + temperature +
+         ")";
+}
+
+void BsacLearner::Explore(const float* obs, int count, int64_t step, float* action) {
+  const int a = actor_.action_size();
+  if (step < config_.random_steps) {
+    kernels::FillUniform(action, int64_t{count} * a, -1.0f, 1.0f, config_.seed,
+                         kRandomActionStream, static_cast<uint64_t>(step) * a);
+  } else {
+    Act(obs, count, false, kPolicyStreamBase + static_cast<uint64_t>(step), action);
+  }
+}
+
+int64_t BsacLearner::learning_starts() const {
+  return std::max<int64_t>(config_.random_steps, config_.batch);
+}
+
+void BsacLearner::Observe(const Transitions& t) {
+  if (!replay_) throw std::logic_error("BsacLearner::Observe: made without num_envs");
+  replay_->Add(t.obs, t.action, t.reward, t.terminated, t.truncated, t.final_obs);
+}
+
+void BsacLearner::Learn(int64_t steps) {
+  if (!replay_) throw std::logic_error("BsacLearner::Learn: made without num_envs");
+  const int64_t starts = learning_starts();
+  if (steps < starts || replay_->size() < config_.batch) return;
+  // Updates due: updates_per_step for every step from the one that reached learning_starts.
+  const int64_t target = static_cast<int64_t>(
+      std::floor((steps - starts + replay_->num_envs()) * config_.updates_per_step));
+  while (updates_ < target) {
+    replay_->Sample(config_.batch, config_.seed, static_cast<uint64_t>(updates_), batch_);
+    last_stats_ = Update(batch_, static_cast<uint64_t>(updates_));
+    if (!Diverged().empty()) return;
+  }
+}
+
+std::vector<MetricColumn> BsacLearner::MetricColumns() const {
+  std::vector<MetricColumn> cols = {
+      {"critic_loss", true}, {"actor_loss", true}, {"alpha_loss", false}, {"mean_q", false}};
+  if (config_.variant == Variant::kValueNetwork) cols.push_back({"value_loss", true});
+  const BsnSpec& s = actor_.spec();
+  if (log_alpha_.size() == 1) {
+    cols.push_back({"alpha", false});
+  } else {
+    for (const auto& n : s.nodes()) cols.push_back({"alpha_" + n.name, false});
+  }
+  for (const auto& n : s.nodes()) cols.push_back({"entropy_" + n.name, false});
+  return cols;
+}
+
+std::vector<double> BsacLearner::Metrics() const {
+  const UpdateStats& st = last_stats_;
+  std::vector<double> v = {st.critic_loss, st.actor_loss, st.alpha_loss, st.mean_q};
+  if (config_.variant == Variant::kValueNetwork) v.push_back(st.value_loss);
+  const size_t temperatures = log_alpha_.size(), nodes = actor_.spec().num_nodes();
+  for (size_t i = 0; i < temperatures; ++i) v.push_back(i < st.alpha.size() ? st.alpha[i] : 0.0);
+  for (size_t i = 0; i < nodes; ++i) v.push_back(i < st.entropy.size() ? st.entropy[i] : 0.0);
+  return v;
+}
+
+void BsacLearner::SetMetrics(const std::vector<double>& v) {
+  const bool v_net = config_.variant == Variant::kValueNetwork;
+  const size_t temperatures = log_alpha_.size(), nodes = actor_.spec().num_nodes();
+  const size_t fixed = v_net ? 5 : 4;
+  if (v.size() != fixed + temperatures + nodes) {
+    throw std::invalid_argument("BSAC metrics: " + std::to_string(v.size()) + " values for " +
+                                std::to_string(fixed + temperatures + nodes) + " columns");
+  }
+  UpdateStats st;
+  st.critic_loss = v[0];
+  st.actor_loss = v[1];
+  st.alpha_loss = v[2];
+  st.mean_q = v[3];
+  if (v_net) st.value_loss = v[4];
+  st.alpha.assign(v.begin() + fixed, v.begin() + fixed + temperatures);
+  st.entropy.assign(v.begin() + fixed + temperatures, v.end());
+  last_stats_ = st;
+}
+
+namespace {
+
+int64_t Covered(const kernels::ParamArena& arena) {
+  int64_t n = 0;
+  for (const auto& v : arena.views()) n += v.size;
+  return n;
+}
+
+}  // namespace
+
+std::vector<NetworkRow> BsacLearner::Networks() {
+  std::vector<NetworkRow> rows;
+  NetworkRow actor;
+  actor.name = "actor";
+  actor.params = actor_params_.data();
+  actor.size = actor_params_.size();
+  actor.tensors = actor_.ReadableTensors(actor_params_);
+  actor.covered = Covered(actor_params_);
+  actor.optimizer = &actor_opt_;
+  actor.attributes = actor_.Describe();
+  rows.push_back(std::move(actor));
+
+  const bool v_net = config_.variant == Variant::kValueNetwork;
+  NetworkRow critic;
+  critic.name = "critic";
+  critic.params = critic_params_.data();
+  critic.size = critic_params_.size();
+  critic.tensors = critic_.ReadableTensors(critic_params_, "critic/");
+  critic.covered = Covered(critic_params_);
+  critic.optimizer = &critic_opt_;
+  critic.attributes = critic_.Describe();
+  critic.attributes.push_back({"", "variant", ToString(config_.variant)});
+  if (!v_net) {
+    critic.target = critic_target_params_.data();
+    critic.target_name = "critic_target";
+    critic.target_attributes = critic_.Describe();
+  }
+  rows.push_back(std::move(critic));
+
+  if (v_net) {
+    NetworkRow value;
+    value.name = "value";
+    value.params = value_params_.data();
+    value.size = value_params_.size();
+    value.tensors = value_.ReadableTensors(value_params_, "value/");
+    value.covered = Covered(value_params_);
+    value.optimizer = &value_opt_;
+    value.attributes = value_.Describe();
+    value.target = value_target_params_.data();
+    value.target_name = "value_target";
+    value.target_attributes = value_.Describe();
+    rows.push_back(std::move(value));
+  }
+
+  NetworkRow temperature;
+  temperature.name = "temperature";
+  const int64_t t = static_cast<int64_t>(log_alpha_.size());
+  temperature.params = log_alpha_.data();
+  temperature.size = t;
+  temperature.tensors = {{"log_alpha", {t}, {{0, 0, t}}}};
+  temperature.covered = t;
+  temperature.optimizer = &alpha_opt_;
+  temperature.optimizer_name = "alpha";
+  temperature.flat_moments = true;
+  temperature.attributes = {{"", "weighting", ToString(config_.weighting)}};
+  rows.push_back(std::move(temperature));
+  return rows;
+}
+
+std::vector<FileAttribute> BsacLearner::Attributes() const {
+  return {{"optimizer", "algorithm",
+           std::string("Adam (PyTorch's formula); m, v per tensor in the weights' layout")}};
+}
+
+std::vector<Learner::Identity> BsacLearner::Identities() const {
+  // Files without the attribute predate the V-network variant: target-q.
+  return {{{"critic", "variant", ToString(config_.variant)},
+           "target-q",
+           "set variant = \"{}\" to load it"}};
+}
+
+std::vector<FileAttribute> BsacLearner::StructureAttributes() const {
+  const BsnSpec& spec = actor_.spec();
+  std::vector<FileAttribute> out = {{"bsn", "name", spec.name()}};
+  for (int i = 0; i < spec.num_nodes(); ++i) {
+    const std::string g = "bsn/nodes/" + spec.node(i).name;
+    out.push_back({g, "actions", std::vector<int64_t>(spec.node(i).actions.begin(),
+                                                      spec.node(i).actions.end())});
+    out.push_back({g, "parents", spec.node(i).parents});
+  }
+  return out;
+}
+
+}  // namespace bsac::algo

@@ -1,0 +1,36 @@
+#include "algo/registry.h"
+
+#include <stdexcept>
+
+namespace bsac::algo {
+namespace {
+
+std::vector<Algorithm>& Table() {
+  static std::vector<Algorithm> table = {BsacAlgorithm()};
+  return table;
+}
+
+}  // namespace
+
+const std::vector<Algorithm>& Algorithms() { return Table(); }
+
+const Algorithm& FindAlgorithm(const std::string& name) {
+  std::string known;
+  for (const auto& a : Table()) {
+    if (a.name == name) return a;
+    known += (known.empty() ? "" : ", ") + a.name;
+  }
+  throw std::invalid_argument("unknown algorithm '" + name + "'; known: " + known);
+}
+
+void RegisterAlgorithm(Algorithm algorithm) {
+  for (auto& a : Table()) {
+    if (a.name == algorithm.name) {
+      a = std::move(algorithm);
+      return;
+    }
+  }
+  Table().push_back(std::move(algorithm));
+}
+
+}  // namespace bsac::algo
