@@ -1,8 +1,8 @@
 # BSAC engine: CPU training of Bayesian Soft Actor-Critic and its baselines on MuJoCo.
 # One static library per room (see ../shared/DESIGN.md); the target_link_libraries lines of
 # each room are the only allowed edges:
-#   kernels -> Eigen;  vecenv -> MuJoCo, oneTBB;  algo -> kernels;  io -> HDF5, kernels;
-#   engine -> all.
+#   kernels -> Eigen;  vecenv -> MuJoCo, oneTBB;  algo -> kernels;  io -> HDF5;
+#   perf -> vecenv, algo, kernels;  engine -> all.
 cmake_minimum_required(VERSION 3.22)
 project(bsac VERSION 0.1.0 LANGUAGES C CXX)
 
@@ -23,7 +23,7 @@ add_subdirectory(kernels)
 add_subdirectory(vecenv)
 add_subdirectory(algo)
 add_subdirectory(io)
-add_subdirectory(bench/probes)
+add_subdirectory(perf)
 add_subdirectory(engine)
 if(BSAC_BUILD_TESTS)
   add_subdirectory(tests)

@@ -268,12 +268,8 @@ void BsacLearner::UpdateCritic(const ReplayBatch& batch, uint64_t update_index,
     if (v_net) {
       // L_V, then the critic target from V'(s').
       value_.Forward(value_params_.data(), obs, nullptr, sh.value_ws);
-      sh.value_loss = 0;
-      for (int b = 0; b < size; ++b) {
-        const float diff = sh.value_ws.q[b] - sh.target[b];
-        sh.value_loss += double{diff} * diff;
-        sh.value_ws.dq[b] = 2.0f * diff * inv_b;
-      }
+      sh.value_loss = kernels::SquaredErrorSum(sh.value_ws.dq.data(), sh.value_ws.q.data(),
+                                               sh.target.data(), size, inv_b);
       value_.Backward(value_params_.data(), sh.value_grad.data(), obs, nullptr, false,
                       sh.value_ws);
       value_.Forward(value_target_params_.data(), next_obs, nullptr, sh.value_ws);
@@ -312,11 +308,9 @@ void BsacLearner::CriticLossAndBackward(Shard& sh, const ReplayBatch& batch, con
   sh.critic_loss = 0;
   sh.q_sum = 0;
   for (int g = 0; g < 2; ++g) {
-    for (int b = 0; b < size; ++b) {
-      const float diff = sh.critic_ws.q[g * size + b] - sh.target[b];
-      sh.critic_loss += double{diff} * diff;
-      sh.critic_ws.dq[g * size + b] = 2.0f * diff * inv_b;
-    }
+    sh.critic_loss = kernels::SquaredErrorSum(sh.critic_ws.dq.data() + g * size,
+                                              sh.critic_ws.q.data() + g * size, sh.target.data(),
+                                              size, inv_b, sh.critic_loss);
   }
   for (int b = 0; b < size; ++b) sh.q_sum += sh.critic_ws.q[b];
   critic_.Backward(critic_params_.data(), sh.critic_grad.data(), obs, sh.batch_action.data(),

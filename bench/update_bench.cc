@@ -4,7 +4,7 @@
 // Rows: {sac, every paper preset} on its task's sizes (Hopper O=11 A=3, Walker2d O=17 A=6,
 // Humanoid O=376 A=17) x batch {256, 1024} x threads {1, 2}; hidden 2 x 256 everywhere; the
 // V-network variant (UpdateV/) for the paper's presets at batch 256; and Act/: the whole actor
-// at batch 1. The measurement cores are bench/probes/update_probe.h.
+// at batch 1. The measurement cores are perf/update_probe.h.
 // Counters: updates_per_s, GFLOPS (declared flops of one update / wall time), peak_frac
 // (GFLOPS / the threads-thread FMA peak). The flop count is BsacLearner::UpdateFlopsPerSample
 // (multiply-adds x 2 of every forward and backward pass) x batch.
@@ -13,11 +13,11 @@
 #include <string>
 #include <vector>
 
-#include "bench/probes/update_probe.h"
+#include "perf/update_probe.h"
 #include "kernels/fma_peak.h"
 #include "kernels/gemm.h"
 
-namespace bsac::probes {
+namespace bsac::perf {
 namespace {
 
 struct Task {
@@ -94,16 +94,16 @@ void RegisterAll() {
 }
 
 }  // namespace
-}  // namespace bsac::probes
+}  // namespace bsac::perf
 
 int main(int argc, char** argv) {
   benchmark::Initialize(&argc, argv);
-  bsac::probes::g_peak[1] = bsac::kernels::MeasureFmaPeakGflops(1);
-  bsac::probes::g_peak[2] = bsac::kernels::MeasureFmaPeakGflops(2);
-  benchmark::AddCustomContext("fma_peak_gflops_1_thread", std::to_string(bsac::probes::g_peak[1]));
-  benchmark::AddCustomContext("fma_peak_gflops_2_threads", std::to_string(bsac::probes::g_peak[2]));
+  bsac::perf::g_peak[1] = bsac::kernels::MeasureFmaPeakGflops(1);
+  bsac::perf::g_peak[2] = bsac::kernels::MeasureFmaPeakGflops(2);
+  benchmark::AddCustomContext("fma_peak_gflops_1_thread", std::to_string(bsac::perf::g_peak[1]));
+  benchmark::AddCustomContext("fma_peak_gflops_2_threads", std::to_string(bsac::perf::g_peak[2]));
   benchmark::AddCustomContext("blas_core", bsac::kernels::BlasCoreName());
-  bsac::probes::RegisterAll();
+  bsac::perf::RegisterAll();
   benchmark::RunSpecifiedBenchmarks();
   benchmark::Shutdown();
   return 0;

@@ -1,7 +1,7 @@
 // Env steps per second of the vectorised pool against the raw MuJoCo loop (the machine's limit).
 //
 // Unit: env steps (one env step = frame_skip mj_step calls). Benchmark Pool/<task>/E:<E>/T:<T>
-// runs rounds of bench/probes/pool_probe.h (the pool's steps timed, their replay on the raw loop
+// runs rounds of perf/pool_probe.h (the pool's steps timed, their replay on the raw loop
 // with timing paused); the header there says what the raw and lockstep loops do.
 // Counters: env_steps_per_s (pool), raw_env_steps_per_s, raw_ratio = pool rate / raw rate as the
 // median over rounds of about 10 ms (raw_ratio_total: over all rounds), lockstep_ratio = pool
@@ -13,12 +13,12 @@
 #include <string>
 #include <vector>
 
-#include "bench/probes/pool_probe.h"
+#include "perf/pool_probe.h"
 
 namespace {
 
 void BM_Pool(benchmark::State& state, const std::string& task, int num_envs, int num_threads) {
-  bsac::probes::PoolProbe probe(task, num_envs, num_threads);
+  bsac::perf::PoolProbe probe(task, num_envs, num_threads);
   if (const std::string error = probe.Check(); !error.empty()) {
     state.SkipWithError(error.c_str());
     return;
@@ -28,7 +28,7 @@ void BM_Pool(benchmark::State& state, const std::string& task, int num_envs, int
     probe.Round(round, [&] { state.PauseTiming(); }, [&] { state.ResumeTiming(); });
   }
   std::string error;
-  const bsac::probes::PoolRates r = probe.Rates(&error);
+  const bsac::perf::PoolRates r = probe.Rates(&error);
   if (!error.empty()) {
     state.SkipWithError(error.c_str());
     return;

@@ -3,7 +3,7 @@
 #            tables; defaults < TOML < flags) -> Trainer (trainer.cc: Pool -> algo::Learner
 #            Explore / Observe / Learn, EvaluatePolicy in policy.cc) -> metrics.csv,
 #            learning_curve.png (plot.cc, gnuplot), checkpoints; `bsac bench` (bench.cc) runs
-#            the measurement cores of bench/probes and the trainer.
+#            the measurement cores of perf/ and the trainer.
 configure_file(version.h.in ${CMAKE_CURRENT_BINARY_DIR}/include/engine/version.h @ONLY)
 
 add_library(engine STATIC
@@ -25,7 +25,7 @@ add_library(engine STATIC
 target_include_directories(engine PUBLIC ${PROJECT_SOURCE_DIR}
                                   PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/include)
 target_link_libraries(engine PUBLIC vecenv algo io kernels
-                             PRIVATE bench_probes CLI11::CLI11 fmt::fmt tomlplusplus::tomlplusplus
+                             PRIVATE perf CLI11::CLI11 fmt::fmt tomlplusplus::tomlplusplus
                                      nlohmann_json::nlohmann_json)
 bsac_target_options(engine)
 

@@ -13,8 +13,8 @@
 #include <thread>
 #include <vector>
 
-#include "bench/probes/pool_probe.h"
-#include "bench/probes/update_probe.h"
+#include "perf/pool_probe.h"
+#include "perf/update_probe.h"
 #include "engine/trainer.h"
 #include "engine/version.h"
 #include "kernels/fma_peak.h"
@@ -168,10 +168,10 @@ class Bench {
                  : std::vector<std::string>{"Hopper-v2", "Walker2d-v2", "Humanoid-v2"};
     for (const auto& task : tasks) {
       for (auto [e, t] : {std::pair{1, 1}, std::pair{16, threads_}}) {
-        probes::PoolProbe probe(task, e, t);
+        perf::PoolProbe probe(task, e, t);
         std::string error = probe.Check();
         if (error.empty()) probe.RunFor(seconds_);
-        const probes::PoolRates r = error.empty() ? probe.Rates(&error) : probes::PoolRates{};
+        const perf::PoolRates r = error.empty() ? probe.Rates(&error) : perf::PoolRates{};
         if (!error.empty()) throw std::runtime_error("pool " + task + ": " + error);
         rows_.push_back({"pool", task, "", e, t, 0,
                          {{"env_steps_per_s", r.pool_steps_per_s},
@@ -201,7 +201,7 @@ class Bench {
     for (const Net& n : Nets()) {
       const vecenv::TaskSpec spec = vecenv::GetTaskSpec(n.task);
       for (int t : thread_counts) {
-        probes::UpdateProbe probe(n.preset, spec.obs_size, spec.action_size, batch, t);
+        perf::UpdateProbe probe(n.preset, spec.obs_size, spec.action_size, batch, t);
         if (const std::string error = probe.Check(); !error.empty()) {
           throw std::runtime_error("update " + n.preset + ": " + error);
         }
@@ -224,7 +224,7 @@ class Bench {
                         "us/action");
     for (const Net& n : Nets()) {
       for (int t : thread_counts) {
-        probes::ActProbe probe(n.preset, n.task, t);
+        perf::ActProbe probe(n.preset, n.task, t);
         const double us = probe.Microseconds(seconds_ / 2);
         rows_.push_back({"act", n.task, n.preset, 0, t, 1, {{"microseconds", us}}});
         out_ << fmt::format("  {:<12} {:<12} {:>7} {:>10.1f}\n", n.preset, n.task, t, us);

@@ -1,5 +1,5 @@
 // `bsac bench`: the throughput benchmark of a machine in one command. It runs the measurement
-// cores of bench/probes (the ones the Google Benchmark targets use) and the real trainer:
+// cores of perf/ (the ones the Google Benchmark targets use) and the real trainer:
 //   FMA peak (1 and T threads) -> pool env steps/s against the raw MuJoCo loop -> updates/s,
 //   GFLOP/s and fraction of the FMA peak for SAC and each preset -> actor latency at batch 1 ->
 //   end-to-end training rate (Hopper-v2, hopper-3p) -> a table on `out`, and the same figures

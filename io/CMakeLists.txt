@@ -2,12 +2,12 @@
 # Data flow: named tensors and attributes -> H5File (row blocks, chunks, deflate, checksums)
 #            -> temporary file -> fsync + rename (AtomicWrite); replay dumps and rollout files
 #            are row-block writers/readers on top. Knows named tensors, not algorithms.
-# Depends on kernels and HDF5 (private: no HDF5 type appears in our headers).
+# Depends on HDF5 alone (private: no HDF5 type appears in our headers).
 add_library(io STATIC
   h5_file.cc
   replay_dump.cc
   rollout_file.cc
 )
 target_include_directories(io PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(io PUBLIC kernels PRIVATE hdf5::hdf5)
+target_link_libraries(io PRIVATE hdf5::hdf5)
 bsac_target_options(io)

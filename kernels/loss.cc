@@ -1,37 +1,22 @@
 #include "kernels/loss.h"
 
 #include <Eigen/Core>
-#include <cmath>
 
 namespace bsac::kernels {
 
-double MseLoss(float* grad, const float* pred, const float* target, int64_t n, float scale) {
-  double sum = 0.0;
-  const float g = 2.0f * scale / static_cast<float>(n);
+double SquaredErrorSum(float* grad, const float* pred, const float* target, int64_t n,
+                       float inv_batch, double sum) {
   for (int64_t i = 0; i < n; ++i) {
     const float diff = pred[i] - target[i];
     sum += double{diff} * diff;
-    if (grad != nullptr) grad[i] = g * diff;
+    if (grad != nullptr) grad[i] = 2.0f * diff * inv_batch;
   }
-  return sum / static_cast<double>(n);
+  return sum;
 }
 
-double HuberLoss(float* grad, const float* pred, const float* target, int64_t n, float delta,
-                 float scale) {
-  double sum = 0.0;
-  const float g = scale / static_cast<float>(n);
-  for (int64_t i = 0; i < n; ++i) {
-    const float diff = pred[i] - target[i];
-    const float magnitude = std::abs(diff);
-    if (magnitude <= delta) {
-      sum += 0.5 * double{diff} * diff;
-      if (grad != nullptr) grad[i] = g * diff;
-    } else {
-      sum += double{delta} * (magnitude - 0.5 * double{delta});
-      if (grad != nullptr) grad[i] = g * std::copysign(delta, diff);
-    }
-  }
-  return sum / static_cast<double>(n);
+double MseLoss(float* grad, const float* pred, const float* target, int64_t n) {
+  return SquaredErrorSum(grad, pred, target, n, 1.0f / static_cast<float>(n)) /
+         static_cast<double>(n);
 }
 
 void PolyakUpdate(float* target, const float* source, int64_t n, float tau) {

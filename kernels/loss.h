@@ -6,14 +6,15 @@
 
 namespace bsac::kernels {
 
-// mean((pred - target)^2) over n values (PyTorch's F.mse_loss). If grad is not null,
-// grad[i] = scale * d loss / d pred[i] = scale * 2 (pred[i] - target[i]) / n.
-double MseLoss(float* grad, const float* pred, const float* target, int64_t n, float scale = 1.0f);
+// One part (a shard) of a mean squared error over a batch: returns sum + sum_i (pred[i] -
+// target[i])^2 over its n values, and with grad not null sets grad[i] = 2 (pred[i] - target[i])
+// inv_batch, the gradient of the whole batch's mean (inv_batch = 1 / batch size).
+double SquaredErrorSum(float* grad, const float* pred, const float* target, int64_t n,
+                       float inv_batch, double sum = 0.0);
 
-// mean(huber_delta(pred - target)), huber(x) = x^2 / 2 for |x| <= delta, else
-// delta (|x| - delta / 2) (PyTorch's F.huber_loss). grad as for MseLoss.
-double HuberLoss(float* grad, const float* pred, const float* target, int64_t n, float delta,
-                 float scale = 1.0f);
+// mean((pred - target)^2) over n values (PyTorch's F.mse_loss), with grad (if not null) its
+// gradient 2 (pred[i] - target[i]) / n: SquaredErrorSum over the whole batch.
+double MseLoss(float* grad, const float* pred, const float* target, int64_t n);
 
 // target = (1 - tau) target + tau source, element-wise over n values.
 void PolyakUpdate(float* target, const float* source, int64_t n, float tau);

@@ -11,14 +11,15 @@ import sys
 import tempfile
 from pathlib import Path
 
-ROOMS = {"kernels", "vecenv", "algo", "io", "engine"}
+ROOMS = {"kernels", "vecenv", "algo", "io", "perf", "engine"}
 # room -> what it may link to (rooms and external packages, by CMake target prefix).
 ALLOWED = {
     "kernels": {"Eigen3::Eigen", "bsac_openblas", "bsac_xsmm", "mvec"},  # mvec: glibc's vector math
     "vecenv": {"mujoco::mujoco", "TBB::tbb"},
     "algo": {"kernels", "TBB::tbb", "tomlplusplus::tomlplusplus"},
-    "io": {"kernels", "hdf5::hdf5", "HDF5::HDF5"},
-    "engine": {"kernels", "vecenv", "algo", "io"},  # and any external package
+    "io": {"hdf5::hdf5", "HDF5::HDF5"},
+    "perf": {"vecenv", "algo", "kernels"},
+    "engine": {"kernels", "vecenv", "algo", "io", "perf"},  # and any external package
 }
 
 

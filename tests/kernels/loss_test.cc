@@ -21,14 +21,19 @@ TEST(MseLoss, HandComputed) {
   EXPECT_FLOAT_EQ(grad[2], 1.0f / 3);
 }
 
-TEST(HuberLoss, HandComputed) {
-  const float pred[] = {0.5f, 3.0f, -2.0f}, target[] = {0.0f, 0.0f, 0.0f};
-  float grad[3];
-  // delta 1: 0.125, 1 * (3 - 0.5) = 2.5, 1 * (2 - 0.5) = 1.5; mean 4.125 / 3.
-  EXPECT_DOUBLE_EQ(HuberLoss(grad, pred, target, 3, 1.0f), 4.125 / 3);
-  EXPECT_FLOAT_EQ(grad[0], 0.5f / 3);
-  EXPECT_FLOAT_EQ(grad[1], 1.0f / 3);
-  EXPECT_FLOAT_EQ(grad[2], -1.0f / 3);
+// Shards of a batch give the whole batch's loss and gradient.
+TEST(SquaredErrorSum, ShardsAddUpToTheBatch) {
+  const int n = 10;
+  const auto pred = RandomFloats(n, 5), target = RandomFloats(n, 6);
+  std::vector<float> whole(n), parts(n);
+  const double mse = MseLoss(whole.data(), pred.data(), target.data(), n);
+  double sum = SquaredErrorSum(parts.data(), pred.data(), target.data(), 4, 1.0f / n);
+  sum = SquaredErrorSum(parts.data() + 4, pred.data() + 4, target.data() + 4, 6, 1.0f / n, sum);
+  EXPECT_DOUBLE_EQ(sum / n, mse);
+  for (int i = 0; i < n; ++i) {
+    EXPECT_FLOAT_EQ(parts[i], whole[i]);
+    EXPECT_FLOAT_EQ(parts[i], 2.0f * (pred[i] - target[i]) / n);  // by hand
+  }
 }
 
 TEST(MseLoss, KeepsRelativeAccuracyAtBatch4096) {
@@ -47,7 +52,7 @@ TEST(MseLoss, GradientMatchesFiniteDifferences) {
   const int n = 9;
   const auto pred = RandomFloats(n, 3), target = RandomFloats(n, 4);
   std::vector<float> grad(n);
-  MseLoss(grad.data(), pred.data(), target.data(), n, 0.5f);
+  MseLoss(grad.data(), pred.data(), target.data(), n);
   for (int i = 0; i < n; ++i) {
     const double h = 1e-3;
     auto f = [&](double p) {
@@ -56,7 +61,7 @@ TEST(MseLoss, GradientMatchesFiniteDifferences) {
         const double d = (j == i ? p : pred[j]) - double{target[j]};
         s += d * d;
       }
-      return 0.5 * s / n;
+      return s / n;
     };
     EXPECT_NEAR(grad[i], (f(pred[i] + h) - f(pred[i] - h)) / (2 * h), 1e-6);
   }

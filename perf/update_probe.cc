@@ -1,4 +1,4 @@
-#include "bench/probes/update_probe.h"
+#include "perf/update_probe.h"
 
 #include <algorithm>
 #include <chrono>
@@ -9,7 +9,7 @@
 #include "kernels/rng.h"
 #include "vecenv/registry.h"
 
-namespace bsac::probes {
+namespace bsac::perf {
 namespace {
 
 double Now() {
@@ -124,4 +124,4 @@ double ActProbe::Microseconds(double seconds) {
   return per_call[per_call.size() / 2];
 }
 
-}  // namespace bsac::probes
+}  // namespace bsac::perf

@@ -17,7 +17,7 @@
 #include <memory>
 #include <string>
 
-namespace bsac::probes {
+namespace bsac::perf {
 
 struct PoolRates {
   double pool_steps_per_s = 0;      // env steps (all envs) per second through the pool
@@ -54,4 +54,4 @@ class PoolProbe {
   std::unique_ptr<Impl> impl_;
 };
 
-}  // namespace bsac::probes
+}  // namespace bsac::perf

@@ -1,4 +1,4 @@
-#include "bench/probes/pool_probe.h"
+#include "perf/pool_probe.h"
 
 #include <mujoco/mujoco.h>
 #include <time.h>
@@ -12,7 +12,7 @@
 #include "vecenv/pool.h"
 #include "vecenv/registry.h"
 
-namespace bsac::probes {
+namespace bsac::perf {
 namespace {
 
 using vecenv::Env;
@@ -264,4 +264,4 @@ PoolRates PoolProbe::Rates(std::string* error) {
   return r;
 }
 
-}  // namespace bsac::probes
+}  // namespace bsac::perf

@@ -10,7 +10,7 @@
 #include <memory>
 #include <string>
 
-namespace bsac::probes {
+namespace bsac::perf {
 
 class UpdateProbe {
  public:
@@ -55,4 +55,4 @@ class ActProbe {
   std::unique_ptr<Impl> impl_;
 };
 
-}  // namespace bsac::probes
+}  // namespace bsac::perf
