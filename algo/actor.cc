@@ -394,10 +394,11 @@ void DagActor::ForwardSplit(const float* params, const float* obs, const float* 
         break;
     }
   };
-  // All steps in one parallel region (a region per phase cost ~10 us: the worker came back
-  // late). Each task runs its own list of a step, then any list nobody has taken (a task that
-  // has not started yet), then waits for the lists still running; so a missing worker degrades
-  // to the serial order instead of blocking. Which thread runs a list never changes its result.
+  // All steps in one parallel region (a region per phase waits each time for the worker to
+  // come back). Each task runs its own list of a step, then any list nobody has taken (a task
+  // that has not started yet), then waits for the lists still running; so a missing worker
+  // degrades to the serial order instead of blocking. Which thread runs a list never changes
+  // its result.
   run(tasks, [&](int self) {
     for (size_t s = 0; s < count; ++s) {
       std::atomic<int>* lists = state.data() + s * tasks;

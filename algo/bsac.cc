@@ -394,9 +394,8 @@ UpdateStats BsacLearner::Update(const ReplayBatch& batch, uint64_t update_index,
 }
 
 int64_t BsacLearner::SplitActWeights() {
-  // Within one L2 a whole actor is faster on one core (hopper-3p's 0.8 MB on a Zen 5 core with
-  // 1 MB: 8.4 us, 11.7 split); beyond it each core reads its share from its own L2
-  // (bench/README.md).
+  // Within one L2 a whole actor is faster on one core than split; beyond it each core reads its
+  // share from its own L2 (measured: docs/bench-log/).
   static const int64_t floats = [] {
     const long l2 = sysconf(_SC_LEVEL2_CACHE_SIZE);
     return (l2 > 0 ? int64_t{l2} : int64_t{1} << 20) / 4;

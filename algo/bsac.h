@@ -140,8 +140,8 @@ class BsacLearner final : public Learner {
   int ActTasks() const { return act_plan_.tasks; }
 
   // The default shard size: 128 samples up to batch 512, a quarter of the batch (in multiples of
-  // 16) above: bigger products run closer to SGEMM's peak (batch 1024 on 2 threads: shards of
-  // 256 gave 8-18% more updates/s than 128), and four shards still feed 2-4 threads.
+  // 16) above: bigger products run closer to SGEMM's peak (measured: docs/bench-log/), and four
+  // shards still feed 2-4 threads.
   static int AutoShardSize(int batch);
   int ShardSize(int batch) const {
     return config_.shard_size > 0 ? config_.shard_size : AutoShardSize(batch);

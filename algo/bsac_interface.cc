@@ -176,56 +176,42 @@ void BsacLearner::SetMetrics(const std::vector<double>& v) {
 
 namespace {
 
-int64_t Covered(const kernels::ParamArena& arena) {
-  int64_t n = 0;
-  for (const auto& v : arena.views()) n += v.size;
-  return n;
+// A row over an arena with its Adam state and, when `target` is not null, its target arena.
+NetworkRow ArenaRow(std::string name, kernels::ParamArena& arena, std::vector<NamedTensor> tensors,
+                    kernels::Adam& adam, std::vector<FileAttribute> attributes,
+                    kernels::ParamArena* target = nullptr, std::string target_name = "") {
+  NetworkRow row;
+  row.name = std::move(name);
+  row.params = arena.data();
+  row.size = arena.size();
+  row.tensors = std::move(tensors);
+  for (const auto& v : arena.views()) row.covered += v.size;
+  row.optimizer = &adam;
+  if (target != nullptr) {
+    row.target = target->data();
+    row.target_name = std::move(target_name);
+    row.target_attributes = attributes;
+  }
+  row.attributes = std::move(attributes);
+  return row;
 }
 
 }  // namespace
 
 std::vector<NetworkRow> BsacLearner::Networks() {
   std::vector<NetworkRow> rows;
-  NetworkRow actor;
-  actor.name = "actor";
-  actor.params = actor_params_.data();
-  actor.size = actor_params_.size();
-  actor.tensors = actor_.ReadableTensors(actor_params_);
-  actor.covered = Covered(actor_params_);
-  actor.optimizer = &actor_opt_;
-  actor.attributes = actor_.Describe();
-  rows.push_back(std::move(actor));
-
+  rows.push_back(ArenaRow("actor", actor_params_, actor_.ReadableTensors(actor_params_),
+                          actor_opt_, actor_.Describe()));
   const bool v_net = config_.variant == Variant::kValueNetwork;
-  NetworkRow critic;
-  critic.name = "critic";
-  critic.params = critic_params_.data();
-  critic.size = critic_params_.size();
-  critic.tensors = critic_.ReadableTensors(critic_params_, "critic/");
-  critic.covered = Covered(critic_params_);
-  critic.optimizer = &critic_opt_;
-  critic.attributes = critic_.Describe();
-  critic.attributes.push_back({"", "variant", ToString(config_.variant)});
-  if (!v_net) {
-    critic.target = critic_target_params_.data();
-    critic.target_name = "critic_target";
-    critic.target_attributes = critic_.Describe();
-  }
-  rows.push_back(std::move(critic));
-
+  rows.push_back(ArenaRow("critic", critic_params_,
+                          critic_.ReadableTensors(critic_params_, "critic/"), critic_opt_,
+                          critic_.Describe(), v_net ? nullptr : &critic_target_params_,
+                          "critic_target"));
+  rows.back().attributes.push_back({"", "variant", ToString(config_.variant)});
   if (v_net) {
-    NetworkRow value;
-    value.name = "value";
-    value.params = value_params_.data();
-    value.size = value_params_.size();
-    value.tensors = value_.ReadableTensors(value_params_, "value/");
-    value.covered = Covered(value_params_);
-    value.optimizer = &value_opt_;
-    value.attributes = value_.Describe();
-    value.target = value_target_params_.data();
-    value.target_name = "value_target";
-    value.target_attributes = value_.Describe();
-    rows.push_back(std::move(value));
+    rows.push_back(ArenaRow("value", value_params_, value_.ReadableTensors(value_params_, "value/"),
+                            value_opt_, value_.Describe(), &value_target_params_,
+                            "value_target"));
   }
 
   NetworkRow temperature;

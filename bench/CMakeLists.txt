@@ -1,4 +1,4 @@
-# Google Benchmark targets. Figures, commands and machines are recorded in bench/README.md.
+# Google Benchmark mains; how to run them and the current figures: bench/README.md.
 
 # bsac_bench(<name> <source> [libraries...])
 function(bsac_bench name source)

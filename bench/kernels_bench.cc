@@ -46,11 +46,11 @@ double ProcessCpuSeconds() {
 
 // The ruler of peak_frac: the highest FMA peak reading so far (32 trials at startup, 4 after
 // every run of a row). A startup reading taken while the shared host was busy would otherwise
-// inflate every peak_frac of the run (79 against 95-100 GFLOP/s seen on a Zen 3 core).
+// inflate every peak_frac of the run.
 double g_peak_gflops = 0.0;
 
 void RefreshPeak() {
-  constexpr int64_t kIterations = int64_t{1} << 21;  // ~4-5 ms
+  constexpr int64_t kIterations = int64_t{1} << 21;  // short: 4 readings follow every row
   for (int t = 0; t < 4; ++t) {
     const double start = ProcessCpuSeconds();
     FmaChains(kIterations);

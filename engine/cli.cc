@@ -5,7 +5,6 @@
 
 #include <filesystem>
 #include <fstream>
-#include <functional>
 #include <memory>
 #include <ostream>
 #include <sstream>
@@ -139,7 +138,7 @@ int RunCli(int argc, const char* const* argv, const vecenv::MujocoVersion& mujoc
     return 1;
   }
 
-  CLI::App app{"bsac: train Bayesian Soft Actor-Critic and its baselines on MuJoCo, on the CPU.",
+  CLI::App app{"bsac: train Bayesian Soft Actor-Critic (and SAC) on MuJoCo, on the CPU.",
                "bsac"};
   app.set_version_flag("-V,--version", [&] { return VersionText(mujoco); },
                        "Print the engine and MuJoCo versions and exit");

@@ -10,8 +10,8 @@ namespace bsac::kernels {
 
 // A buffer starts on a cache line and fills its last line alone: vector loads never split a
 // line, and threads writing two different buffers never write the same line (at batch 1 the
-// per-task buffers of a split forward are a few floats each; packed by malloc they shared lines
-// between cores, which cost a transfer of ~0.3-0.5 us per write on a 2-core VM).
+// per-task buffers of a split forward are a few floats each; packed by malloc they would share
+// lines between cores, and every write would move the line from one core to the other).
 template <typename T>
 struct CacheLineAllocator {
   using value_type = T;

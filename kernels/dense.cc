@@ -24,7 +24,7 @@ using MatrixMap = Eigen::Map<RowMatrix>;
 using ConstVectorMap = Eigen::Map<const Eigen::VectorXf>;
 
 // y[N x B] = b broadcast along rows (or zero): the GEMM then accumulates into it.
-// (Plain fills: Eigen's colwise broadcast was 9% of a batch-1 actor forward.)
+// (Plain fills: Eigen's colwise broadcast is a measurable part of a batch-1 actor forward.)
 void InitWithBias(float* y, const float* b, int n, int batch) {
   if (b == nullptr) {
     std::fill_n(y, static_cast<ptrdiff_t>(n) * batch, 0.0f);
@@ -49,7 +49,7 @@ __m512d Widen(const float* p) {
 #if defined(BSAC_SMALL_KERNELS)
 // The state projection for small observations (Hopper 11, Walker2d 17), and the weight gradient
 // of any dense layer with K <= 24 inputs (the action parts of critics, parents' actions): a GEMM
-// with K this small leaves OpenBLAS at 0.2-0.5 of the FMA peak, so register kernels take them.
+// with K this small leaves OpenBLAS far below the FMA peak, so register kernels take them.
 // Below kSmallMinBatch samples the padding to whole vectors costs more than it saves (batch 1
 // is a GEMV in gemm.cc).
 constexpr int kSmallObs = 24, kSmallMinBatch = 32;
@@ -267,9 +267,8 @@ void SmallDwTile(float* stage, double* bias, const float* dy, int64_t ldy, const
       for (int r = 0; r < R; ++r) {
         d[r] = _mm512_maskz_loadu_ps(mask, dy + r * ldy + s);
         if constexpr (kBias) part[r] = _mm512_add_ps(part[r], d[r]);
-        // The next pass's rows, one line per line read: the hardware prefetcher alone left the
-        // row starts to cache misses (+6-20% here; the rest of a row's O > 12 columns reads it
-        // again from L1).
+        // The next pass's rows, one line per line read: the hardware prefetcher alone leaves the
+        // row starts to cache misses (the rest of a row's O > 12 columns reads it again from L1).
         if constexpr (J == 0) {
           _mm_prefetch(reinterpret_cast<const char*>(dy + (r + R) * ldy + s), _MM_HINT_T0);
         }
@@ -424,9 +423,8 @@ constexpr int kForwardStep = 16;
 template <int O>
 void ProjectSmallForwardBlock(float* y, const float* w, const float* b, const float* xt, int block,
                               int m, int batch, int s0, int len) {
-  // (For O <= 11 a row with its weights in registers, 32 samples at a time, one load per FMA,
-  // ran Hopper's M768 O11 at 358 / 2835 us for B1024 / B4096 against 301 / 1452 for these
-  // 6-row tiles on a Zen 3 core: medians of 15, interleaved.)
+  // 6-row tiles for every O: for O <= 11 a row with its weights in registers (one load per
+  // FMA) fits too, but is slower at large batches (measured: docs/bench-log/).
   int i = 0;
   for (; i + 6 <= m; i += 6) ProjectSmallForwardRows8<O, 6>(y, w, b, xt, block, i, batch, s0, len);
   for (; i < m; ++i) ProjectSmallForwardRows8<O, 1>(y, w, b, xt, block, i, batch, s0, len);
@@ -601,8 +599,8 @@ constexpr auto kSmallBackward = BackwardTable(std::make_index_sequence<kSmallObs
 
 void AddRowSums(float* db, const float* dy, int n, int batch) {
 #if defined(__AVX512F__)
-  // Widen 8 floats at a time to double, 4 accumulator chains: about 5x Eigen's cast().sum(),
-  // which was 10-20% of a 256 x 256 backward at batch >= 1024.
+  // Widen 8 floats at a time to double, 4 accumulator chains: Eigen's cast().sum() is a large
+  // part of a wide layer's backward at large batches (measured: docs/bench-log/).
   for (int i = 0; i < n; ++i) {
     const float* row = dy + static_cast<ptrdiff_t>(i) * batch;
     __m512d c0 = _mm512_setzero_pd(), c1 = c0, c2 = c0, c3 = c0;

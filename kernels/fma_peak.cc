@@ -44,8 +44,8 @@ inline float HorizontalSum(Vec v) {
   return s;
 }
 constexpr const char* kVectorNameValue = "AVX2";
-// 16 registers only: 16 chains plus the two operands spill to the stack and measure half the
-// peak (55 against 110 GFLOP/s on a Zen 3 core). 12 chains cover 2 pipes x 5-cycle latency.
+// 16 registers only: 16 chains plus the two operands spill to the stack and measure far below
+// the peak. 12 chains cover 2 pipes x 5-cycle latency.
 constexpr int kAccumulators = 12;
 #endif
 constexpr double kFlopsPerFmaIteration = 2.0 * kLanes * kAccumulators;
@@ -72,9 +72,9 @@ double ThreadCpuSeconds() {
   return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
 }
 
-// Best of 32 trials of ~20 ms (on AVX-512; ~40 on AVX2), in GFLOP/s of CPU time (as the
-// benchmark rows are timed). Fewer trials read 0.8 of the peak at times on a shared host (12
-// trials: 79 against 95-100 GFLOP/s on a Zen 3 core), and every peak_frac of the run with it.
+// Best of 32 trials, in GFLOP/s of CPU time (as the benchmark rows are timed). With fewer trials
+// a shared host at times reads well below the peak, and every peak_frac of the run is off with
+// it (measured: docs/bench-log/).
 double MeasureFmaPeakGflopsImpl() {
   constexpr int64_t kIterations = int64_t{1} << 23;
   constexpr int kTrials = 32;

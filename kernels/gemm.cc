@@ -28,11 +28,12 @@ void EnsureSingleThreaded() {
 
 // The products of one update shard (batch n = 16-256: the layers' forward C = A B and input
 // gradient C = A^T B) through LIBXSMM's JIT kernels, which work on the operands in place: at
-// these sizes OpenBLAS spends 10-25% of a product packing them (1.1-2x here, bench/README.md).
-// Above 256 OpenBLAS's cache blocking wins. Row-major C = op(A) B is column-major
-// C^T = B^T op(A)^T, so LIBXSMM gets (M, N, K) = (n, m, k) with B first; op(A) = A^T becomes
-// its transposed second operand. Weight gradients (B^T) stay with OpenBLAS: LIBXSMM 1.17 has no
-// JIT kernel with a transposed first operand. False when LIBXSMM has no kernel for the case.
+// these sizes packing them costs OpenBLAS a large part of the product (measured:
+// docs/bench-log/). Above 256 OpenBLAS's cache blocking wins. Row-major C = op(A) B is
+// column-major C^T = B^T op(A)^T, so LIBXSMM gets (M, N, K) = (n, m, k) with B first;
+// op(A) = A^T becomes its transposed second operand. Weight gradients (B^T) stay with OpenBLAS:
+// LIBXSMM 1.17 has no JIT kernel with a transposed first operand. False when LIBXSMM has no
+// kernel for the case.
 constexpr int kXsmmMinBatch = 16, kXsmmMaxBatch = 256;
 bool XsmmGemm(Trans trans_a, Trans trans_b, int m, int n, int k, float alpha, const float* a,
               int lda, const float* b, int ldb, float beta, float* c, int ldc) {
@@ -41,9 +42,8 @@ bool XsmmGemm(Trans trans_a, Trans trans_b, int m, int n, int k, float alpha, co
     return false;
   }
 #if !defined(__AVX512F__)
-  // On AVX2 LIBXSMM's kernels lead only for thin products: OpenBLAS takes those with m, k >= 64
-  // above 32 samples (Zen 3 core, GFLOP/s OpenBLAS against LIBXSMM: 256 x 256 x 128 78 / 62,
-  // its A^T B 78 / 50; LIBXSMM ahead at n = 32, 95 / 69, at m = 6, 62 / 23, at k = 14, 78 / 37).
+  // On AVX2 LIBXSMM's kernels lead only for thin products (n <= 32, or m or k small): OpenBLAS
+  // takes those with m, k >= 64 above 32 samples (measured: docs/bench-log/).
   if (n > 32 && m >= 64 && k >= 64) return false;
 #endif
   const int flags = trans_a == Trans::kYes ? LIBXSMM_GEMM_FLAG_TRANS_B : LIBXSMM_GEMM_FLAG_NONE;
@@ -152,8 +152,8 @@ void XInRegisters(int m, int k, const float* a, int lda, const float* x, const S
 }
 
 // The batch-1 product: y[i * incy] = alpha * (A[m x k] x)[i] + beta * y[i * incy], A row-major
-// with leading dimension lda, x contiguous; k in steps of 16 with a masked tail. About 1.7x
-// cblas_sgemv for 256 x 256 (2.0 vs 3.3 us), see bench/README.md.
+// with leading dimension lda, x contiguous; k in steps of 16 with a masked tail. Faster than
+// cblas_sgemv at the networks' sizes (measured: docs/bench-log/).
 void GemvRowsAvx512(int m, int k, float alpha, const float* a, int lda, const float* x, float beta,
                     float* y, int incy) {
   const int k16 = k & ~15;
@@ -163,15 +163,14 @@ void GemvRowsAvx512(int m, int k, float alpha, const float* a, int lda, const fl
     out = beta == 0.0f ? alpha * dot : alpha * dot + beta * out;
   };
   if (k >= 64 && k <= 16 * kMaxXVectors) {
-    // x in registers: 256 x 256 1.8 us against 2.3, humanoid-5p's 1280 x 376 projection 23
-    // against 24.6 (bench/README.md).
+    // x in registers: one load per FMA instead of two (measured: docs/bench-log/).
     XInRegisters(m, k, a, lda, x, store);
     return;
   }
   if (k >= 64) {
     // Longer rows: one row at a time, 4 chains along it. A single sequential stream is what the
-    // prefetchers serve best (1.7x the 8-row blocking for 256 x 256; 2 or 4 rows sharing the x
-    // loads were slower too).
+    // prefetchers serve best: blocks of 2, 4 or 8 rows sharing the x loads are slower (measured:
+    // docs/bench-log/).
     for (int i = 0; i < m; ++i) {
       const float* r = a + static_cast<ptrdiff_t>(i) * lda;
       __m512 c0 = _mm512_setzero_ps(), c1 = c0, c2 = c0, c3 = c0;
@@ -249,7 +248,7 @@ void GemvRowsAvx512(int m, int k, float alpha, const float* a, int lda, const fl
 #elif defined(BSAC_AVX2_GEMV)
 // Rows [i, i + R) of the batch-1 product over columns [0, k): row q's vectors at 16t go to
 // chain 0, at 16t + 8 to chain 1, a last whole vector to chain 0 and the masked tail to chain 1.
-// (Always inlined: as a call per 4 rows the 256 x 256 product ran 20% slower.)
+// (Always inlined: a call per 4 rows slows the whole product down; measured: docs/bench-log/.)
 template <int R, class Store>
 __attribute__((always_inline)) inline void GemvLongRowsAvx2(int i, int k, const float* a,
                                                             int lda, const float* x,
@@ -296,8 +295,8 @@ __attribute__((always_inline)) inline void GemvLongRowsAvx2(int i, int k, const 
 // (row i's sum: its vectors in order, then the 8 lanes by LaneSums); the rows left over after
 // the last whole 8 go one at a time, lanes summed by avx2::Sum, whose order differs (so a row's
 // bits depend on its place in the 8-row grid: see BatchOneRowsAreIndependent). Templated on NV
-// so that the row loop unrolls: the general loop with a run-time count spent ~12 cycles a row
-// (768 x 11 in 2.9 us).
+// so that the row loop unrolls: with a run-time count the loop's overhead outweighs the few
+// FMAs of a short row.
 template <int NV>
 void GemvShortRowsAvx2(int m, int k, float alpha, const float* a, int lda, const float* x,
                        float beta, float* y, int incy) {
@@ -357,8 +356,8 @@ void GemvRowsAvx2(int m, int k, float alpha, const float* a, int lda, const floa
     out = beta == 0.0f ? alpha * dot : alpha * dot + beta * out;
   };
   if (k >= 32) {
-    // Long rows: 4 rows at a time sharing the loads of x, 2 chains per row (10 loads per 8 FMAs:
-    // 1.5x one row with 4 chains, whose 2 loads per FMA were the limit on a Zen 3 core).
+    // Long rows: 4 rows at a time sharing the loads of x, 2 chains per row (10 loads per 8 FMAs,
+    // where one row with 4 chains needs 2 loads per FMA and the loads set the pace).
     // Trailing x that is zero in whole blocks of 32 (Humanoid-v3's 84 zero contact forces) is
     // not read: the skipped terms are exact zeros and the chains and their order those of the
     // whole row, so the sums are the same bit for bit (finite weights).
@@ -376,7 +375,7 @@ void GemvRowsAvx2(int m, int k, float alpha, const float* a, int lda, const floa
   }
   if (k == 1) {
     // One column (a parent's single action): y = alpha a x0 + beta y, 8 rows per vector when
-    // the column is contiguous (10x the lane-sum path below for 256 rows).
+    // the column is contiguous (the lane-sum path below spends a vector on every row).
     const __m256 va = _mm256_set1_ps(alpha), vb = _mm256_set1_ps(beta), vx = _mm256_set1_ps(x[0]);
     int i = 0;
     if (lda == 1 && incy == 1) {

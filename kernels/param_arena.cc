@@ -16,8 +16,7 @@ constexpr int64_t kAlignFloats = 16;  // 64 bytes
 // grants them only on request). Only the bytes in use are zeroed: without huge pages the
 // rounding then commits no memory. A batch-1 actor forward streams every weight once; on 4 KB
 // pages its 0.8-3.3 MB cost a TLB miss every 4 KB and, where physical pages collide in the
-// L2's sets, evictions (a Zen 3 core read 3 x 128 KB of rows in 5.7 us on huge pages against
-// 7.2 us).
+// L2's sets, evictions (measured: docs/bench-log/).
 constexpr size_t kHugePage = size_t{2} << 20, kHugeMin = size_t{256} << 10;
 
 float* AllocateZeroed(int64_t n) {

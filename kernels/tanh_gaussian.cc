@@ -134,7 +134,7 @@ void TanhGaussianForward(float* action, float* pre_tanh, float* log_prob, const 
   }
   if (noise != nullptr) return;
 #elif defined(BSAC_TANH_GAUSSIAN_AVX2)
-  // As above, 8 samples at a time (A17 B256: 22 us against 302 for the scalar loop on Zen 3).
+  // As above, 8 samples at a time.
   for (int d = 0; d < a && noise != nullptr; ++d) {
     const int64_t row = int64_t{d} * batch;
     for (int b = 0; b < batch; b += 8) {

@@ -179,8 +179,18 @@ TEST(BsacEval, EvaluatesACheckpointAndRejectsAnotherTask) {
   const auto again = RunProcess({BsacBinary(), "eval", best, "--episodes", "3"});
   EXPECT_EQ(again.out, r.out);
   r = RunProcess({BsacBinary(), "eval", best, "--env", "Walker2d-v2"});
-  EXPECT_NE(r.exit_code, 0);
-  EXPECT_FALSE(r.err.empty());
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("was made for Hopper-v2 (11 observations, 3 actions); Walker2d-v2 has 17 "
+                       "observations and 6 actions"),
+            std::string::npos)
+      << r.err;
+  // Input errors exit 2, as every other one does, and say what was wrong.
+  r = RunProcess({BsacBinary(), "eval", best, "--episodes", "0"});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("--episodes must be at least 1"), std::string::npos) << r.err;
+  r = RunProcess({BsacBinary(), "eval", (dir / "missing.h5").string()});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("missing.h5"), std::string::npos) << r.err;
 }
 
 // A run started from a spec file evaluates from its checkpoint alone: the file may be gone.
