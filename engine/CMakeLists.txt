@@ -17,8 +17,10 @@ add_library(engine STATIC
   policy.cc
   progress.cc
   replay_io.cc
+  report.cc
   rollout.cc
   signals.cc
+  sweep.cc
   trainer.cc
   trainer_state.cc
 )

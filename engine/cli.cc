@@ -15,7 +15,9 @@
 #include "engine/bench.h"
 #include "engine/config.h"
 #include "engine/plot.h"
+#include "engine/report.h"
 #include "engine/rollout.h"
+#include "engine/sweep.h"
 #include "engine/trainer.h"
 #include "engine/version.h"
 #include "vecenv/registry.h"
@@ -154,6 +156,32 @@ int RunCli(int argc, const char* const* argv, const vecenv::MujocoVersion& mujoc
   resume->add_option("run", resume_dir, "run folder")->required();
   resume->add_option("--threads", resume_threads, "threads (default: as the run was started)");
 
+  CLI::App* sweep = app.add_subcommand(
+      "sweep", "Run a grid of training runs (settings x axes x variants), N at a time; the same "
+               "command again continues it (docs/sweep.md)");
+  SweepOptions sweep_options;
+  std::string sweep_shard;
+  sweep->add_option("grid", sweep_options.grid, "grid file (TOML)")->required()->check(CLI::ExistingFile);
+  sweep->add_option("--out", sweep_options.out, "sweep folder (run folders, grid.toml, .sweep/)")
+      ->required();
+  sweep->add_option("--jobs", sweep_options.jobs, "runs at once, one thread each (0: one per core)")
+      ->capture_default_str();
+  sweep->add_flag("--list", sweep_options.list, "print the runs and their states, run nothing");
+  sweep->add_flag("--retry-failed", sweep_options.retry_failed, "run failed runs again");
+  sweep->add_option("--shard", sweep_shard,
+                    "i/N: take only runs k with k % N == i (several machines, a job array)");
+
+  CLI::App* report = app.add_subcommand(
+      "report", "Tables and pictures over the runs of a folder (a sweep's), statistics over seeds");
+  ReportOptions report_options;
+  report->add_option("dir", report_options.dir, "folder of run folders")
+      ->required()
+      ->check(CLI::ExistingDirectory);
+  report->add_option("--out", report_options.out, "report folder (default: DIR/report)");
+  report->add_option("--budgets", report_options.budgets,
+                     "env-step budgets of the tables (default: 100k, 300k, 1M, 3M and the runs' "
+                     "planned steps)");
+
   CLI::App* plot = app.add_subcommand("plot", "Draw the learning curves of runs on one picture");
   std::vector<std::string> plot_runs;
   std::string plot_out = "learning_curves.png", plot_title = "evaluation return";
@@ -231,6 +259,14 @@ int RunCli(int argc, const char* const* argv, const vecenv::MujocoVersion& mujoc
       return trainer.Run();
     }
     if (*resume) return Trainer::Resume(resume_dir, stdout, resume_threads);
+    if (*report) {
+      out << "bsac: wrote " << WriteReport(report_options) << "\n";
+      return 0;
+    }
+    if (*sweep) {
+      if (!sweep_shard.empty()) ParseShard(sweep_shard, sweep_options);
+      return RunSweep(sweep_options, out, err);
+    }
     if (*plot) {
       PlotSeriesPng(GroupRuns(plot_runs), plot_title, plot_out);
       out << "bsac: wrote " << plot_out << "\n";

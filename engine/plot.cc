@@ -49,13 +49,17 @@ void RunGnuplot(const std::string& script, const std::string& png) {
   }
 }
 
-std::string Header(const std::string& title, const std::string& png) {
+std::string Header(const std::string& title, const std::string& png,
+                   const std::string& xlabel = "environment steps") {
   return fmt::format(
       "set terminal pngcairo size 1000,620 enhanced font 'Sans,11'\nset output {}\n"
-      "set title {} noenhanced\nset xlabel 'environment steps'\nset ylabel 'return'\n"
+      "set title {} noenhanced\nset xlabel {}\nset ylabel 'return'\n"
       "set grid\nset key left top\nset datafile separator ','\n",
-      Quote(png), Quote(title));
+      Quote(png), Quote(title), Quote(xlabel));
 }
+
+constexpr const char* kColors[] = {"#c0392b", "#2471a3", "#229954", "#7d3c98", "#d68910",
+                                   "#566573", "#17a589", "#a04000"};
 
 }  // namespace
 
@@ -90,7 +94,6 @@ void PlotSeriesPng(const std::vector<PlotSeries>& series, const std::string& tit
                    const std::string& png) {
   std::string plots;
   std::vector<fs::path> files;
-  const char* colors[] = {"#c0392b", "#2471a3", "#229954", "#7d3c98", "#d68910", "#566573"};
   for (size_t s = 0; s < series.size(); ++s) {
     // Mean and std at each step every run reached.
     std::map<double, std::vector<double>> at;
@@ -111,7 +114,7 @@ void PlotSeriesPng(const std::vector<PlotSeries>& series, const std::string& tit
       const double sd = values.size() > 1 ? std::sqrt(var / (values.size() - 1)) : 0.0;
       out << step << ',' << mean << ',' << mean - sd << ',' << mean + sd << '\n';
     }
-    const char* color = colors[s % 6];
+    const char* color = kColors[s % 6];
     const std::string label = series[s].label + (series[s].runs.size() > 1
                                                      ? fmt::format(" ({} runs, mean +- std)", series[s].runs.size())
                                                      : std::string());
@@ -121,6 +124,37 @@ void PlotSeriesPng(const std::vector<PlotSeries>& series, const std::string& tit
                          Quote(data.string()), color, Quote(label));
   }
   std::string script = Header(title, png) + "plot " + plots + "\n";
+  try {
+    RunGnuplot(script, png);
+  } catch (...) {
+    for (const auto& f : files) fs::remove(f);
+    throw;
+  }
+  for (const auto& f : files) fs::remove(f);
+}
+
+void PlotBands(const std::vector<Band>& bands, const std::string& title, const std::string& xlabel,
+               const std::string& png) {
+  std::string plots;
+  std::vector<fs::path> files;
+  for (size_t b = 0; b < bands.size(); ++b) {
+    const fs::path data = fs::path(png).string() + ".band" + std::to_string(b);
+    files.push_back(data);
+    std::ofstream out(data);
+    const Band& band = bands[b];
+    for (size_t i = 0; i < band.x.size(); ++i) {
+      out << band.x[i] << ',' << band.mean[i] << ',' << band.lo[i] << ',' << band.hi[i] << '\n';
+    }
+    const char* color = kColors[b % 8];
+    plots += fmt::format("{}{} using 1:3:4 with filledcurves fs transparent solid 0.2 noborder lc "
+                         "rgb '{}' notitle, {} using 1:2 with lines lw 2 lc rgb '{}' title {} "
+                         "noenhanced",
+                         plots.empty() ? "" : ", \\\n     ", Quote(data.string()), color,
+                         Quote(data.string()), color, Quote(band.label));
+  }
+  std::string script = Header(title, png, xlabel);
+  script += bands.empty() ? "set label 1 'no data' at graph 0.4, graph 0.5\nplot [0:1][0:1] NaN notitle\n"
+                          : "plot " + plots + "\n";
   try {
     RunGnuplot(script, png);
   } catch (...) {

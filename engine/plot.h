@@ -20,6 +20,15 @@ void PlotRun(const std::string& run_dir, const std::string& title, const std::st
 void PlotSeriesPng(const std::vector<PlotSeries>& series, const std::string& title,
                    const std::string& png);
 
+// A curve with a band around it (mean and an interval), for `bsac report`.
+struct Band {
+  std::string label;
+  std::vector<double> x, mean, lo, hi;
+};
+// Several bands on one picture; writes `png`.
+void PlotBands(const std::vector<Band>& bands, const std::string& title, const std::string& xlabel,
+               const std::string& png);
+
 // Groups run folders into series by the (env, bsn) of each run's config.toml.
 std::vector<PlotSeries> GroupRuns(const std::vector<std::string>& runs);
 

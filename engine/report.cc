@@ -1,0 +1,415 @@
+#include "engine/report.h"
+
+#include <fmt/format.h>
+#include <toml++/toml.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <random>
+#include <regex>
+#include <set>
+#include <sstream>
+#include <stdexcept>
+
+#include "algo/registry.h"
+#include "engine/config.h"
+#include "engine/plot.h"
+
+namespace bsac::engine {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string ReadText(const fs::path& path) {
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error("cannot read " + path.string());
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+struct Run {
+  std::string name;
+  RunConfig config;
+  std::vector<double> eval_step, eval_return;
+  std::vector<double> train_episode_step, train_return;  // in episode order
+  std::vector<double> row_step, row_wall;                 // every row: step, wall seconds
+  double last_eval_step() const { return eval_step.empty() ? 0 : eval_step.back(); }
+};
+
+// metrics.csv's first five columns: kind, step, wall_seconds, episode, return. Rows repeated by
+// a resume (written after the checkpoint it resumed from) are replaced by the later ones.
+void ReadRun(const fs::path& csv, Run& run) {
+  std::ifstream in(csv);
+  std::string line;
+  std::getline(in, line);
+  if (line.rfind("kind,step,wall_seconds,episode,return", 0) != 0) {
+    throw std::runtime_error(csv.string() + " is not a bsac metrics.csv");
+  }
+  struct Row {
+    std::string kind;
+    double step, wall, episode, value;
+  };
+  std::vector<Row> rows;
+  while (std::getline(in, line)) {
+    std::istringstream s(line);
+    std::string f[5];
+    bool ok = true;
+    for (auto& x : f) ok = ok && static_cast<bool>(std::getline(s, x, ','));
+    if (!ok) continue;  // a line cut by a crash
+    try {
+      Row r{f[0], std::stod(f[1]), std::stod(f[2]), std::stod(f[3]), std::stod(f[4])};
+      // A resumed run writes again from its checkpoint's step: drop what it replaces.
+      while (!rows.empty() && rows.back().step > r.step) rows.pop_back();
+      rows.push_back(r);
+    } catch (const std::exception&) {
+    }
+  }
+  for (const Row& r : rows) {
+    run.row_step.push_back(r.step);
+    run.row_wall.push_back(r.wall);
+    if (r.kind == "eval") {
+      run.eval_step.push_back(r.step);
+      run.eval_return.push_back(r.value);
+    } else if (r.kind == "train") {
+      run.train_episode_step.push_back(r.step);
+      run.train_return.push_back(r.value);
+    }
+  }
+}
+
+// The run's name without its seed: "paper_bsn=sac_seed=3" -> "paper_bsn=sac", "x-s2" -> "x".
+std::string WithoutSeed(const std::string& name) {
+  std::string s = std::regex_replace(name, std::regex("[_-]?seed=[0-9]+"), "");
+  s = std::regex_replace(s, std::regex("-s[0-9]+$"), "");
+  return s.empty() ? name : s;
+}
+
+// The settings that tell runs apart, without the seed and where the run lives.
+std::string Identity(const RunConfig& c) {
+  RunConfig copy = c;
+  copy.seed = 0;
+  copy.out = "";
+  copy.threads = 0;
+  return ToToml(copy);
+}
+
+struct Group {
+  std::string label, env;
+  std::vector<const Run*> runs;
+};
+
+struct Reference {
+  std::string env, label;
+  int64_t steps = 0;
+  double value = 0;
+};
+
+std::string Num(double v) {
+  if (!std::isfinite(v)) return "-";
+  return fmt::format("{:.0f}", v);
+}
+
+std::string Steps(int64_t b) {
+  if (b % 1000000 == 0) return fmt::format("{}M", b / 1000000);
+  if (b % 1000 == 0) return fmt::format("{}k", b / 1000);
+  return std::to_string(b);
+}
+
+// Seconds of wall time of a run up to step b (its last row at or before b).
+double WallAt(const Run& r, int64_t b) {
+  double w = 0;
+  for (size_t i = 0; i < r.row_step.size() && r.row_step[i] <= b; ++i) w = r.row_wall[i];
+  return w;
+}
+
+// The paper's metric: the mean of the last (up to) 100 training-episode returns by step b.
+double TrainAverageAt(const Run& r, int64_t b) {
+  std::vector<double> v;
+  for (size_t i = 0; i < r.train_return.size() && r.train_episode_step[i] <= b; ++i) {
+    v.push_back(r.train_return[i]);
+  }
+  if (v.empty()) return NAN;
+  const size_t from = v.size() > 100 ? v.size() - 100 : 0;
+  double s = 0;
+  for (size_t i = from; i < v.size(); ++i) s += v[i];
+  return s / static_cast<double>(v.size() - from);
+}
+
+// Mean and 95% bootstrap interval at each x every run has.
+Band EvalBand(const Group& g, const std::string& label) {
+  Band band;
+  band.label = label;
+  std::map<double, std::vector<double>> at;
+  for (const Run* r : g.runs) {
+    for (size_t i = 0; i < r->eval_step.size(); ++i) at[r->eval_step[i]].push_back(r->eval_return[i]);
+  }
+  for (const auto& [x, values] : at) {
+    if (values.size() != g.runs.size()) continue;
+    const SeedStats s = Summarize(values, 1000, static_cast<uint64_t>(x));
+    band.x.push_back(x);
+    band.mean.push_back(s.mean);
+    band.lo.push_back(s.ci_lo);
+    band.hi.push_back(s.ci_hi);
+  }
+  return band;
+}
+
+Band TrainBand(const Group& g, const std::string& label) {
+  Band band;
+  band.label = label;
+  size_t episodes = SIZE_MAX;
+  for (const Run* r : g.runs) episodes = std::min(episodes, r->train_return.size());
+  if (episodes == SIZE_MAX || episodes == 0) return band;
+  const size_t stride = std::max<size_t>(1, episodes / 300);
+  std::vector<std::vector<double>> running(g.runs.size());
+  for (size_t k = 0; k < g.runs.size(); ++k) {
+    const auto& v = g.runs[k]->train_return;
+    double sum = 0;
+    for (size_t e = 0; e < episodes; ++e) {
+      sum += v[e];
+      if (e >= 100) sum -= v[e - 100];
+      running[k].push_back(sum / static_cast<double>(std::min<size_t>(e + 1, 100)));
+    }
+  }
+  for (size_t e = 0; e < episodes; e += stride) {
+    std::vector<double> values;
+    for (const auto& r : running) values.push_back(r[e]);
+    const SeedStats s = Summarize(values, 1000, e);
+    band.x.push_back(static_cast<double>(e + 1));
+    band.mean.push_back(s.mean);
+    band.lo.push_back(s.ci_lo);
+    band.hi.push_back(s.ci_hi);
+  }
+  return band;
+}
+
+std::string FileSafe(const std::string& s) {
+  std::string out = s;
+  for (char& c : out) {
+    if (!std::isalnum(static_cast<unsigned char>(c)) && c != '-' && c != '.') c = '_';
+  }
+  return out;
+}
+
+}  // namespace
+
+SeedStats Summarize(const std::vector<double>& values, int resamples, uint64_t seed) {
+  SeedStats s;
+  s.n = static_cast<int>(values.size());
+  if (s.n == 0) return s;
+  for (double v : values) s.mean += v;
+  s.mean /= s.n;
+  if (s.n > 1) {
+    double var = 0;
+    for (double v : values) var += (v - s.mean) * (v - s.mean);
+    s.se = std::sqrt(var / (s.n - 1)) / std::sqrt(static_cast<double>(s.n));
+  }
+  std::vector<double> sorted = values;
+  std::sort(sorted.begin(), sorted.end());
+  const int cut = static_cast<int>(0.25 * s.n);  // scipy.stats.trim_mean(values, 0.25)
+  double mid = 0;
+  for (int i = cut; i < s.n - cut; ++i) mid += sorted[i];
+  s.iqm = mid / (s.n - 2 * cut);
+  std::mt19937_64 gen(seed);
+  std::uniform_int_distribution<int> pick(0, s.n - 1);
+  std::vector<double> means(static_cast<size_t>(resamples));
+  for (auto& m : means) {
+    double sum = 0;
+    for (int i = 0; i < s.n; ++i) sum += values[pick(gen)];
+    m = sum / s.n;
+  }
+  std::sort(means.begin(), means.end());
+  const auto quantile = [&](double q) {
+    const double pos = q * (resamples - 1);
+    const size_t lo = static_cast<size_t>(std::floor(pos));
+    const size_t hi = std::min(lo + 1, means.size() - 1);
+    return means[lo] + (pos - lo) * (means[hi] - means[lo]);
+  };
+  s.ci_lo = quantile(0.025);
+  s.ci_hi = quantile(0.975);
+  return s;
+}
+
+double ScoreAt(const std::vector<double>& steps, const std::vector<double>& returns,
+               int64_t budget) {
+  std::vector<double> upto;
+  for (size_t i = 0; i < steps.size(); ++i) {
+    if (steps[i] <= static_cast<double>(budget)) upto.push_back(returns[i]);
+  }
+  if (upto.empty()) return NAN;
+  const size_t from = upto.size() > 5 ? upto.size() - 5 : 0;
+  double s = 0;
+  for (size_t i = from; i < upto.size(); ++i) s += upto[i];
+  return s / static_cast<double>(upto.size() - from);
+}
+
+double AreaUnderCurve(const std::vector<double>& steps, const std::vector<double>& returns,
+                      int64_t budget) {
+  if (steps.empty() || budget <= 0) return NAN;
+  double area = 0, x0 = 0, y0 = returns[0];
+  for (size_t i = 0; i < steps.size() && steps[i] <= static_cast<double>(budget); ++i) {
+    area += (steps[i] - x0) * (returns[i] + y0) / 2;
+    x0 = steps[i];
+    y0 = returns[i];
+  }
+  area += (static_cast<double>(budget) - x0) * y0;  // the last value held to the budget
+  return area / static_cast<double>(budget);
+}
+
+std::string WriteReport(const ReportOptions& o) {
+  const fs::path dir(o.dir);
+  const fs::path out = o.out.empty() ? dir / "report" : fs::path(o.out);
+  std::vector<Run> runs;
+  std::vector<fs::path> folders;
+  for (const auto& e : fs::directory_iterator(dir)) {
+    if (e.is_directory() && fs::exists(e.path() / "config.toml") &&
+        fs::exists(e.path() / "metrics.csv")) {
+      folders.push_back(e.path());
+    }
+  }
+  std::sort(folders.begin(), folders.end());
+  for (const auto& f : folders) {
+    Run r;
+    r.name = f.filename().string();
+    ApplyToml(ReadText(f / "config.toml"), (f / "config.toml").string(), r.config);
+    ReadRun(f / "metrics.csv", r);
+    runs.push_back(std::move(r));
+  }
+  if (runs.empty()) {
+    throw std::runtime_error(o.dir + " holds no run folders (folders with config.toml and "
+                             "metrics.csv)");
+  }
+  std::vector<Reference> refs;
+  if (fs::exists(dir / "grid.toml")) {
+    const toml::table grid = toml::parse(ReadText(dir / "grid.toml"), (dir / "grid.toml").string());
+    if (const toml::array* list = grid["reference"].as_array()) {
+      for (const auto& node : *list) {
+        const toml::table* t = node.as_table();
+        if (t == nullptr) continue;
+        refs.push_back({(*t)["env"].value_or(std::string()), (*t)["label"].value_or(std::string()),
+                        (*t)["steps"].value_or(int64_t{0}), (*t)["return"].value_or(0.0)});
+      }
+    }
+  }
+
+  // Groups: runs whose settings differ only in the seed.
+  std::vector<Group> groups;
+  std::map<std::string, size_t> by_identity;
+  for (const Run& r : runs) {
+    const std::string id = Identity(r.config);
+    auto it = by_identity.find(id);
+    if (it == by_identity.end()) {
+      it = by_identity.emplace(id, groups.size()).first;
+      groups.push_back({WithoutSeed(r.name), r.config.env, {}});
+    }
+    groups[it->second].runs.push_back(&r);
+  }
+  std::vector<std::string> tasks;
+  for (const auto& g : groups) {
+    if (std::find(tasks.begin(), tasks.end(), g.env) == tasks.end()) tasks.push_back(g.env);
+  }
+  std::set<int64_t> budgets(o.budgets.begin(), o.budgets.end());
+  if (budgets.empty()) {
+    budgets = {100000, 300000, 1000000, 3000000};
+    for (const Run& r : runs) budgets.insert(r.config.steps);
+  }
+
+  fs::create_directories(out);
+  std::string md = "# Report: " + o.dir + "\n\n";
+  md += fmt::format("{} runs in {} groups (runs whose settings differ only in the seed). Made by "
+                    "`bsac report {}`.\n\n",
+                    runs.size(), groups.size(), o.dir);
+  md += "Per seed, the **score** at a budget is the mean of its last 5 deterministic evaluations "
+        "at or before it; the columns are over seeds: mean, standard error, a 95% percentile "
+        "bootstrap interval of the mean (10,000 resamples), the interquartile mean (the mean of "
+        "the middle half of the seeds), the **AUC** (the mean evaluation return over [0, "
+        "budget]: the area under the curve divided by the budget), the paper's metric (the "
+        "average of the last 100 training-episode returns, stochastic actions), wall hours per "
+        "run and env steps per second. A group shows figures at a budget only when every seed "
+        "reached it; otherwise it says how many did.\n";
+  for (const auto& task : tasks) {
+    md += "\n## " + task + "\n";
+    std::vector<const Group*> tg;
+    for (const auto& g : groups) {
+      if (g.env == task) tg.push_back(&g);
+    }
+    for (int64_t b : budgets) {
+      bool any = false;
+      for (const Group* g : tg) {
+        bool all = true;
+        for (const Run* r : g->runs) all = all && r->last_eval_step() >= static_cast<double>(b);
+        any = any || all;
+      }
+      if (!any) continue;
+      const Reference* ref = nullptr;
+      for (const auto& r : refs) {
+        if (r.env == task && r.steps == b) ref = &r;
+      }
+      md += "\n### " + Steps(b) + " env steps\n\n";
+      md += "| group | seeds | mean | SE | 95% CI | IQM | AUC | train avg (last 100) | wall h / run "
+            "| env steps/s |";
+      md += ref ? fmt::format(" published ({}) | mean - published |\n", ref->label) : "\n";
+      md += std::string("|---|---|---|---|---|---|---|---|---|---|") + (ref ? "---|---|\n" : "\n");
+      for (const Group* g : tg) {
+        std::vector<double> scores, aucs, trains, walls;
+        int reached = 0;
+        for (const Run* r : g->runs) {
+          if (r->last_eval_step() < static_cast<double>(b)) continue;
+          ++reached;
+          scores.push_back(ScoreAt(r->eval_step, r->eval_return, b));
+          aucs.push_back(AreaUnderCurve(r->eval_step, r->eval_return, b));
+          trains.push_back(TrainAverageAt(*r, b));
+          walls.push_back(WallAt(*r, b));
+        }
+        if (reached < static_cast<int>(g->runs.size())) {
+          md += fmt::format("| {} | {} | incomplete: {} of {} seeds reached {} | | | | | | |{}\n",
+                            g->label, g->runs.size(), reached, g->runs.size(), Steps(b),
+                            ref ? " | |" : "");
+          continue;
+        }
+        const SeedStats s = Summarize(scores);
+        double auc = 0, train = 0, wall = 0;
+        for (size_t i = 0; i < scores.size(); ++i) {
+          auc += aucs[i] / scores.size();
+          train += trains[i] / scores.size();
+          wall += walls[i] / scores.size();
+        }
+        md += fmt::format("| {} | {} | {} | {} | [{}, {}] | {} | {} | {} | {:.2f} | {:.0f} |",
+                          g->label, s.n, Num(s.mean), Num(s.se), Num(s.ci_lo), Num(s.ci_hi),
+                          Num(s.iqm), Num(auc), Num(train), wall / 3600,
+                          wall > 0 ? static_cast<double>(b) / wall : 0.0);
+        md += ref ? fmt::format(" {} | {:+.0f} |\n", Num(ref->value), s.mean - ref->value) : "\n";
+      }
+    }
+    // Pictures.
+    std::vector<Band> eval, train;
+    for (const Group* g : tg) {
+      const std::string label = fmt::format("{} ({} seeds)", g->label, g->runs.size());
+      eval.push_back(EvalBand(*g, label));
+      train.push_back(TrainBand(*g, label));
+    }
+    const std::string base = FileSafe(task);
+    PlotBands(eval, task + ": evaluation return (deterministic), mean and 95% CI over seeds",
+              "environment steps", (out / (base + "-eval.png")).string());
+    PlotBands(train, task + ": average of the last 100 training-episode returns, mean and 95% CI",
+              "training episodes", (out / (base + "-train.png")).string());
+    md += fmt::format("\n![{0} evaluation]({1}-eval.png)\n\n![{0} training]({1}-train.png)\n",
+                      task, base);
+  }
+  md += "\n## Runs\n\n| run | task | last evaluation step | planned steps | wall h |\n"
+        "|---|---|---|---|---|\n";
+  for (const Run& r : runs) {
+    md += fmt::format("| {} | {} | {:.0f} | {} | {:.2f} |\n", r.name, r.config.env,
+                      r.last_eval_step(), r.config.steps,
+                      r.row_wall.empty() ? 0.0 : r.row_wall.back() / 3600);
+  }
+  const fs::path report = out / "report.md";
+  std::ofstream(report) << md;
+  return report.string();
+}
+
+}  // namespace bsac::engine

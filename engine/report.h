@@ -1,0 +1,45 @@
+// `bsac report`: tables and pictures over the runs of a sweep folder (or any folder of run
+// folders), with statistics over seeds.
+//
+// Data flow: DIR/*/config.toml + metrics.csv -> groups (runs whose settings differ only in the
+// seed) -> per task and budget: each seed's score, then mean, standard error, a 95% bootstrap
+// interval, the interquartile mean, the area under the evaluation curve, wall time and env
+// steps/s -> report.md, and per task two pictures (evaluation return against env steps; the
+// average of the last 100 training-episode returns against episodes, the paper's metric).
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace bsac::engine {
+
+// Statistics of one value per seed.
+struct SeedStats {
+  int n = 0;
+  double mean = 0, se = 0;       // se: sample standard deviation / sqrt(n), 0 for one seed
+  double ci_lo = 0, ci_hi = 0;   // 95% percentile bootstrap interval of the mean
+  double iqm = 0;                // interquartile mean: mean of the middle half (scipy trim_mean 0.25)
+};
+// `resamples` bootstrap draws from a generator seeded with `seed` (the report is reproducible).
+SeedStats Summarize(const std::vector<double>& values, int resamples = 10000, uint64_t seed = 0);
+
+// A seed's score at budget B: the mean of its last (up to) 5 evaluations at steps <= B.
+double ScoreAt(const std::vector<double>& steps, const std::vector<double>& returns,
+               int64_t budget);
+// Area under the evaluation curve on [0, B] divided by B (trapezoids from (0, first return)):
+// the mean return over training, which rewards learning early.
+double AreaUnderCurve(const std::vector<double>& steps, const std::vector<double>& returns,
+                      int64_t budget);
+
+struct ReportOptions {
+  std::string dir;                  // folder of run folders (a sweep's --out)
+  std::string out;                  // report folder (default: DIR/report)
+  std::vector<int64_t> budgets;     // empty: 100k, 300k, 1M, 3M and every run's last step
+};
+
+// Writes report.md and the pictures into options.out; returns the path of report.md. Throws
+// std::runtime_error when the folder holds no runs.
+std::string WriteReport(const ReportOptions& options);
+
+}  // namespace bsac::engine

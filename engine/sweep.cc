@@ -1,0 +1,574 @@
+#include "engine/sweep.h"
+
+#include <fcntl.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <fmt/format.h>
+#include <toml++/toml.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <chrono>
+#include <cstring>
+#include <climits>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <ostream>
+#include <sstream>
+#include <stdexcept>
+#include <thread>
+
+#include "engine/checkpoint.h"
+#include "engine/checkpoint_keeper.h"
+#include "engine/signals.h"
+#include "engine/trainer.h"
+
+extern char** environ;
+
+namespace bsac::engine {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string ReadText(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw std::invalid_argument("cannot read " + path);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+algo::SettingValue ValueOf(const toml::node& node, const std::string& where) {
+  if (const auto v = node.value_exact<bool>()) return *v;
+  if (const auto v = node.value_exact<int64_t>()) return *v;
+  if (const auto v = node.value_exact<double>()) return *v;
+  if (const auto v = node.value_exact<std::string>()) return *v;
+  throw std::invalid_argument(where + "must be a single value");
+}
+
+// A value as it appears in a run's name: strings without their quotes, a spec file by its
+// stem, characters other than letters, digits, '.', '-' and '+' as '-'.
+std::string NamePart(const algo::SettingValue& v) {
+  std::string s = std::holds_alternative<std::string>(v) ? std::get<std::string>(v)
+                                                         : algo::FormatSetting(v);
+  if (s.find('/') != std::string::npos || (s.size() > 5 && s.substr(s.size() - 5) == ".toml")) {
+    s = fs::path(s).stem().string();
+  }
+  for (char& c : s) {
+    if (!std::isalnum(static_cast<unsigned char>(c)) && c != '.' && c != '-' && c != '+') c = '-';
+  }
+  return s;
+}
+
+using Settings = std::vector<std::pair<std::string, algo::SettingValue>>;
+
+// The settings of a TOML table (keys that are not reserved).
+Settings TableSettings(const toml::table& t, const std::string& where,
+                       const std::vector<std::string>& reserved, std::vector<std::string>& errors) {
+  Settings out;
+  for (const auto& [k, node] : t) {
+    const std::string key(k.str());
+    if (std::find(reserved.begin(), reserved.end(), key) != reserved.end()) continue;
+    try {
+      out.emplace_back(key, ValueOf(node, where + "'" + key + "' "));
+    } catch (const std::exception& e) {
+      errors.push_back(e.what());
+    }
+  }
+  return out;
+}
+
+struct Axis {
+  std::string key;
+  std::vector<algo::SettingValue> values;
+};
+
+}  // namespace
+
+Grid ReadGrid(const std::string& path, const std::string& out) {
+  toml::table doc;
+  try {
+    doc = toml::parse(ReadText(path), path);
+  } catch (const toml::parse_error& e) {
+    std::ostringstream s;
+    s << "grid " << path << ": TOML error at line " << e.source().begin.line << ": "
+      << e.description();
+    throw std::invalid_argument(s.str());
+  }
+  std::vector<std::string> errors;
+  const std::string where = "grid " + path + ": ";
+
+  // Base: top-level keys and [base].
+  Settings base = TableSettings(doc, where, {"base", "axes", "variants", "reference"}, errors);
+  if (const toml::table* b = doc["base"].as_table()) {
+    const Settings more = TableSettings(*b, where + "[base] ", {}, errors);
+    base.insert(base.end(), more.begin(), more.end());
+  }
+
+  // Axes, seed last in names and first in order.
+  std::vector<Axis> axes;
+  if (const toml::table* a = doc["axes"].as_table()) {
+    for (const auto& [k, node] : *a) {
+      Axis axis{std::string(k.str()), {}};
+      const toml::array* values = node.as_array();
+      if (values == nullptr || values->empty()) {
+        errors.push_back(where + "axis '" + axis.key + "' must be a non-empty list of values");
+        continue;
+      }
+      for (const auto& v : *values) {
+        try {
+          axis.values.push_back(ValueOf(v, where + "axis '" + axis.key + "' "));
+        } catch (const std::exception& e) {
+          errors.push_back(e.what());
+        }
+      }
+      axes.push_back(std::move(axis));
+    }
+  } else if (doc.contains("axes")) {
+    errors.push_back(where + "[axes] must be a table of lists");
+  }
+  std::stable_partition(axes.begin(), axes.end(), [](const Axis& a) { return a.key != "seed"; });
+
+  // Variants: named tables of overrides, each with an optional [only] table of axis values.
+  struct Variant {
+    std::string name;
+    Settings settings;
+    std::map<std::string, std::vector<algo::SettingValue>> only;
+  };
+  std::vector<Variant> variants;
+  if (const toml::table* vs = doc["variants"].as_table()) {
+    for (const auto& [k, node] : *vs) {
+      Variant v{std::string(k.str()), {}, {}};
+      const toml::table* t = node.as_table();
+      if (t == nullptr) {
+        errors.push_back(where + "variant '" + v.name + "' must be a table of settings");
+        continue;
+      }
+      v.settings = TableSettings(*t, where + "variant '" + v.name + "': ", {"only"}, errors);
+      if (const toml::table* only = (*t)["only"].as_table()) {
+        for (const auto& [ok, on] : *only) {
+          const toml::array* list = on.as_array();
+          auto& vals = v.only[std::string(ok.str())];
+          if (list == nullptr) {
+            vals.push_back(ValueOf(on, where + "variant '" + v.name + "' only "));
+            continue;
+          }
+          for (const auto& x : *list) vals.push_back(ValueOf(x, where + "only "));
+        }
+      }
+      variants.push_back(std::move(v));
+    }
+  }
+  if (variants.empty()) variants.push_back({"", {}, {}});
+
+  Grid grid;
+  if (const toml::array* refs = doc["reference"].as_array()) {
+    for (const auto& r : *refs) {
+      const toml::table* t = r.as_table();
+      GridReference ref;
+      if (t == nullptr || !(*t)["env"].value<std::string>() || !(*t)["steps"].value<int64_t>() ||
+          !(*t)["return"].value<double>()) {
+        errors.push_back(where + "each [[reference]] needs env (string), steps (integer) and "
+                                 "return (number), and may have label");
+        continue;
+      }
+      ref.env = *(*t)["env"].value<std::string>();
+      ref.steps = *(*t)["steps"].value<int64_t>();
+      ref.value = *(*t)["return"].value<double>();
+      ref.label = (*t)["label"].value_or(std::string("published"));
+      grid.references.push_back(ref);
+    }
+  }
+
+  // The product: seed slowest, then variants, then the other axes.
+  const Axis* seed_axis = nullptr;
+  std::vector<const Axis*> others;
+  for (const auto& a : axes) {
+    if (a.key == "seed") {
+      seed_axis = &a;
+    } else {
+      others.push_back(&a);
+    }
+  }
+  const size_t seeds = seed_axis ? seed_axis->values.size() : 1;
+  std::map<std::string, std::string> names;  // for collisions
+  std::map<std::string, std::vector<std::string>> problems;  // message -> runs
+  for (size_t s = 0; s < seeds; ++s) {
+    for (const auto& v : variants) {
+      std::vector<size_t> index(others.size(), 0);
+      while (true) {
+        Settings point;
+        for (size_t i = 0; i < others.size(); ++i) {
+          point.emplace_back(others[i]->key, others[i]->values[index[i]]);
+        }
+        if (seed_axis) point.emplace_back("seed", seed_axis->values[s]);
+        bool applies = true;
+        for (const auto& [key, allowed] : v.only) {
+          const auto it = std::find_if(point.begin(), point.end(),
+                                       [&](const auto& p) { return p.first == key; });
+          if (it == point.end() ||
+              std::find(allowed.begin(), allowed.end(), it->second) == allowed.end()) {
+            applies = false;
+          }
+        }
+        if (applies) {
+          GridRun run;
+          run.variant = v.name;
+          run.name = v.name;
+          for (const auto& [key, value] : point) {
+            run.name += (run.name.empty() ? "" : "_") + key + "=" + NamePart(value);
+          }
+          if (run.name.empty()) run.name = "run";
+          // Every problem of the run, each message once for the whole grid (with the runs it
+          // concerns), so that one bad base key is one line, not one per run.
+          const std::vector<const Settings*> layers = {&base, &v.settings, &point};
+          // The algorithm first: it decides which keys exist.
+          std::string algo_name = "bsac";
+          for (const Settings* layer : layers) {
+            for (const auto& [key, value] : *layer) {
+              if (key == "algo" && std::holds_alternative<std::string>(value)) {
+                algo_name = std::get<std::string>(value);
+              }
+            }
+          }
+          bool ok = true;
+          const auto problem = [&](const std::string& what) {
+            ok = false;
+            problems[what].push_back(run.name);
+          };
+          try {
+            RunConfig c(algo_name);
+            c.threads = 1;
+            for (const Settings* layer : layers) {
+              for (const auto& [key, value] : *layer) {
+                try {
+                  c.Set(key, value);
+                } catch (const std::invalid_argument& e) {
+                  problem(e.what());
+                }
+              }
+            }
+            c.ResolveImplied();
+            c.out = (fs::path(out) / run.name).string();
+            std::FILE* null = std::fopen("/dev/null", "w");
+            try {
+              Trainer check(c, null != nullptr ? null : stderr);  // ranges, task, BSN
+            } catch (const std::invalid_argument& e) {
+              problem(e.what());
+            }
+            if (null != nullptr) std::fclose(null);
+            if (ok && !names.emplace(run.name, run.name).second) {
+              problem("two runs of the grid have the name " + run.name +
+                      " (values that differ only in characters a folder name cannot keep?)");
+            }
+            if (ok) {
+              run.config = std::move(c);
+              grid.runs.push_back(std::move(run));
+            }
+          } catch (const std::invalid_argument& e) {
+            problem(e.what());  // an unknown algorithm
+          }
+        }
+        size_t i = 0;
+        for (; i < index.size(); ++i) {
+          if (++index[i] < others[i]->values.size()) break;
+          index[i] = 0;
+        }
+        if (i == index.size()) break;
+      }
+    }
+  }
+  for (const auto& [what, runs] : problems) {
+    std::string e = where + what + " (";
+    if (runs.size() == 1) {
+      e += "run " + runs[0];
+    } else {
+      e += std::to_string(runs.size()) + " runs: " + runs[0] + ", ...";
+    }
+    errors.push_back(e + ")");
+  }
+  if (grid.runs.empty() && errors.empty()) errors.push_back(where + "the grid has no runs");
+  if (!errors.empty()) {
+    std::string all = fmt::format("{} error(s) in the grid; nothing was started:", errors.size());
+    for (const auto& e : errors) all += "\n  " + e;
+    throw std::invalid_argument(all);
+  }
+  std::string resolved = "# The resolved grid of " + path +
+                         " (written by bsac sweep): every run with its settings.\n";
+  for (const auto& ref : grid.references) {
+    resolved += "\n[[reference]]\nenv = " + algo::FormatSetting(ref.env) + "\nlabel = " +
+                algo::FormatSetting(ref.label) + "\nsteps = " + std::to_string(ref.steps) +
+                "\nreturn = " + algo::FormatSetting(ref.value) + "\n";
+  }
+  for (const auto& r : grid.runs) {
+    resolved += "\n[[run]]\nname = " + algo::FormatSetting(r.name) +
+                "\ngrid_variant = " + algo::FormatSetting(r.variant) + "\n";
+    resolved += ToToml(r.config).substr(ToToml(r.config).find('\n') + 1);
+  }
+  grid.resolved_toml = resolved;
+  return grid;
+}
+
+void ParseShard(const std::string& text, SweepOptions& options) {
+  const size_t slash = text.find('/');
+  try {
+    if (slash == std::string::npos) throw std::invalid_argument("");
+    size_t used = 0;
+    const int i = std::stoi(text.substr(0, slash), &used);
+    if (used != slash) throw std::invalid_argument("");
+    const std::string n_text = text.substr(slash + 1);
+    const int n = std::stoi(n_text, &used);
+    if (used != n_text.size() || n < 1 || i < 0 || i >= n) throw std::invalid_argument("");
+    options.shard_index = i;
+    options.shard_count = n;
+  } catch (const std::exception&) {
+    throw std::invalid_argument("--shard '" + text + "': give i/N with 0 <= i < N, e.g. 0/4");
+  }
+}
+
+namespace {
+
+enum class State { kPending, kRunning, kInterrupted, kDone, kFailed };
+
+const char* Name(State s) {
+  switch (s) {
+    case State::kPending: return "pending";
+    case State::kRunning: return "running";
+    case State::kInterrupted: return "interrupted";
+    case State::kDone: return "done";
+    case State::kFailed: return "failed";
+  }
+  return "?";
+}
+
+struct RunFiles {
+  fs::path folder, config, log, failed, pid;
+};
+
+RunFiles FilesOf(const std::string& out, const GridRun& r) {
+  const fs::path meta = fs::path(out) / ".sweep";
+  return {fs::path(out) / r.name, meta / (r.name + ".toml"), meta / (r.name + ".log"),
+          meta / (r.name + ".failed"), meta / (r.name + ".pid")};
+}
+
+// The step of the run's newest readable checkpoint, -1 without one.
+int64_t CheckpointStep(const fs::path& folder) {
+  const auto all = CheckpointKeeper::List((folder / "checkpoints").string());
+  for (auto it = all.rbegin(); it != all.rend(); ++it) {
+    try {
+      return ReadCheckpointInfo(*it).step;
+    } catch (const std::exception&) {
+      // A damaged file: the one before it is the newest valid checkpoint.
+    }
+  }
+  return -1;
+}
+
+bool Alive(const fs::path& pid_file) {
+  std::ifstream in(pid_file);
+  long pid = 0;
+  if (!(in >> pid) || pid <= 0) return false;
+  return kill(static_cast<pid_t>(pid), 0) == 0;
+}
+
+State StateOf(const RunFiles& f, const GridRun& r, int64_t* step) {
+  *step = CheckpointStep(f.folder);
+  if (*step >= r.config.steps) return State::kDone;
+  if (fs::exists(f.pid) && Alive(f.pid)) return State::kRunning;
+  if (fs::exists(f.failed)) return State::kFailed;
+  return *step >= 0 ? State::kInterrupted : State::kPending;
+}
+
+std::string LastLines(const fs::path& log, size_t count) {
+  std::ifstream in(log);
+  std::vector<std::string> lines;
+  std::string line;
+  while (std::getline(in, line)) {
+    // Progress lines end in carriage returns; keep the last state of each.
+    const size_t cr = line.find_last_of('\r', line.size() >= 2 ? line.size() - 2 : 0);
+    if (cr != std::string::npos) line = line.substr(cr + 1);
+    if (!line.empty()) lines.push_back(line);
+  }
+  std::string s;
+  for (size_t i = lines.size() > count ? lines.size() - count : 0; i < lines.size(); ++i) {
+    s += lines[i] + "\n";
+  }
+  return s;
+}
+
+std::string SelfExecutable() {
+  char buf[PATH_MAX];
+  const ssize_t n = readlink("/proc/self/exe", buf, sizeof buf - 1);
+  if (n <= 0) throw std::runtime_error("sweep: cannot find the bsac executable (/proc/self/exe)");
+  return std::string(buf, static_cast<size_t>(n));
+}
+
+pid_t Spawn(const std::vector<std::string>& args, const fs::path& log) {
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_addopen(&actions, STDIN_FILENO, "/dev/null", O_RDONLY, 0);
+  posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, log.c_str(),
+                                   O_WRONLY | O_CREAT | O_APPEND, 0644);
+  posix_spawn_file_actions_adddup2(&actions, STDOUT_FILENO, STDERR_FILENO);
+  std::vector<char*> argv;
+  for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+  argv.push_back(nullptr);
+  pid_t pid = 0;
+  const int rc = posix_spawn(&pid, argv[0], &actions, nullptr, argv.data(), environ);
+  posix_spawn_file_actions_destroy(&actions);
+  if (rc != 0) {
+    throw std::runtime_error("sweep: cannot start " + args[0] + ": " + std::strerror(rc));
+  }
+  return pid;
+}
+
+}  // namespace
+
+int RunSweep(const SweepOptions& o, std::ostream& out, std::ostream& err) {
+  Grid grid;
+  try {
+    grid = ReadGrid(o.grid, o.out);
+  } catch (const std::invalid_argument& e) {
+    err << "bsac sweep: " << e.what() << "\n";
+    return 2;
+  }
+  const fs::path meta = fs::path(o.out) / ".sweep";
+  fs::create_directories(meta);
+  {
+    std::ofstream g(fs::path(o.out) / "grid.toml");
+    g << grid.resolved_toml;
+    if (!g) throw std::runtime_error("sweep: cannot write " + (fs::path(o.out) / "grid.toml").string());
+  }
+  std::vector<const GridRun*> mine;
+  for (size_t i = 0; i < grid.runs.size(); ++i) {
+    if (static_cast<int>(i % o.shard_count) == o.shard_index) mine.push_back(&grid.runs[i]);
+  }
+
+  if (o.list) {
+    out << fmt::format("{} runs", grid.runs.size());
+    if (o.shard_count > 1) out << fmt::format(", {} in shard {}/{}", mine.size(), o.shard_index, o.shard_count);
+    out << "\n";
+    for (const GridRun* r : mine) {
+      int64_t step = -1;
+      const RunFiles f = FilesOf(o.out, *r);
+      const State s = StateOf(f, *r, &step);
+      std::string what = Name(s);
+      if (s == State::kInterrupted || s == State::kRunning) {
+        what += fmt::format(" at step {} of {}", std::max<int64_t>(step, 0), r->config.steps);
+      }
+      if (s == State::kFailed) {
+        std::string first = LastLines(f.failed, 1);
+        if (!first.empty() && first.back() == '\n') first.pop_back();
+        what += ": " + first;
+      }
+      out << fmt::format("  {:<60} {}\n", r->name, what);
+    }
+    return 0;
+  }
+
+  const std::string program = o.program.empty() ? SelfExecutable() : o.program;
+  const int jobs = o.jobs > 0 ? o.jobs
+                              : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  InstallStopSignals();
+  std::map<pid_t, const GridRun*> running;
+  std::vector<const GridRun*> queue;
+  int done = 0, failed = 0;
+  for (const GridRun* r : mine) {
+    int64_t step = -1;
+    const RunFiles f = FilesOf(o.out, *r);
+    const State s = StateOf(f, *r, &step);
+    if (s == State::kDone) {
+      ++done;
+    } else if (s == State::kRunning) {
+      out << "bsac sweep: " << r->name << " is running in another process; skipped\n";
+    } else if (s == State::kFailed && !o.retry_failed) {
+      ++failed;
+      err << "bsac sweep: " << r->name << " failed before (--retry-failed runs it again):\n"
+          << LastLines(f.failed, 5);
+    } else {
+      queue.push_back(r);
+    }
+  }
+  out << fmt::format("bsac sweep: {} runs in {}; {} done, {} to run, {} at once\n", mine.size(),
+                     o.out, done, queue.size(), jobs);
+  out.flush();
+  size_t next = 0;
+  bool stopping = false;
+  while (!running.empty() || (next < queue.size() && !stopping)) {
+    while (!stopping && next < queue.size() && static_cast<int>(running.size()) < jobs) {
+      const GridRun& r = *queue[next++];
+      const RunFiles f = FilesOf(o.out, r);
+      fs::remove(f.failed);
+      std::vector<std::string> args;
+      const int64_t step = CheckpointStep(f.folder);
+      if (step >= 0) {
+        args = {program, "resume", f.folder.string(), "--threads",
+                std::to_string(r.config.threads)};
+      } else {
+        // Nothing to continue: a folder without a checkpoint starts afresh.
+        fs::remove_all(f.folder);
+        std::ofstream(f.config) << ToToml(r.config);
+        args = {program, "train", "--config", f.config.string()};
+      }
+      const pid_t pid = Spawn(args, f.log);
+      std::ofstream(f.pid) << pid << "\n";
+      running[pid] = &r;
+      out << fmt::format("bsac sweep: {} {} (pid {})\n", step >= 0 ? "resuming" : "starting",
+                         r.name, pid);
+      out.flush();
+    }
+    if (StopRequested() && !stopping) {
+      stopping = true;
+      out << "bsac sweep: stopping: every running run writes a checkpoint\n";
+      out.flush();
+      for (const auto& [child, run] : running) kill(child, SIGTERM);
+    }
+    int status = 0;
+    const pid_t pid = waitpid(-1, &status, WNOHANG);
+    if (pid == 0) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+      continue;
+    }
+    if (pid < 0) {
+      if (errno == EINTR) continue;
+      break;
+    }
+    const auto it = running.find(pid);
+    if (it == running.end()) continue;
+    const GridRun& r = *it->second;
+    running.erase(it);
+    const RunFiles f = FilesOf(o.out, r);
+    fs::remove(f.pid);
+    int64_t step = -1;
+    const bool exited = WIFEXITED(status);
+    const int code = exited ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+    if (CheckpointStep(f.folder) >= r.config.steps) {
+      ++done;
+      out << "bsac sweep: " << r.name << " done\n";
+    } else if (exited && code == 0) {
+      step = CheckpointStep(f.folder);
+      out << fmt::format("bsac sweep: {} stopped at step {}\n", r.name, step);
+    } else {
+      ++failed;
+      std::ofstream(f.failed) << fmt::format("exit code {}; the end of {}:\n", code, f.log.string())
+                              << LastLines(f.log, 5);
+      err << fmt::format("bsac sweep: {} failed (exit code {}); the end of its log {}:\n", r.name,
+                         code, f.log.string())
+          << LastLines(f.log, 5);
+    }
+    out.flush();
+  }
+  if (stopping || StopRequested()) {
+    out << "bsac sweep: stopped; run the same command again to continue\n";
+    return 0;
+  }
+  out << fmt::format("bsac sweep: {} of {} runs done, {} failed\n", done, mine.size(), failed);
+  return failed > 0 ? 1 : 0;
+}
+
+}  // namespace bsac::engine
