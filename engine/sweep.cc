@@ -18,6 +18,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <optional>
 #include <ostream>
 #include <sstream>
 #include <stdexcept>
@@ -104,7 +105,7 @@ Grid ReadGrid(const std::string& path, const std::string& out) {
   const std::string where = "grid " + path + ": ";
 
   // Base: top-level keys and [base].
-  Settings base = TableSettings(doc, where, {"base", "axes", "variants", "reference"}, errors);
+  Settings base = TableSettings(doc, where, {"base", "axes", "variant", "reference"}, errors);
   if (const toml::table* b = doc["base"].as_table()) {
     const Settings more = TableSettings(*b, where + "[base] ", {}, errors);
     base.insert(base.end(), more.begin(), more.end());
@@ -134,35 +135,47 @@ Grid ReadGrid(const std::string& path, const std::string& out) {
   }
   std::stable_partition(axes.begin(), axes.end(), [](const Axis& a) { return a.key != "seed"; });
 
-  // Variants: named tables of overrides, each with an optional [only] table of axis values.
+  // Variants, in file order: [[variant]] tables of overrides with a name and an optional
+  // [variant.only] table of the axis values they apply to.
   struct Variant {
     std::string name;
     Settings settings;
     std::map<std::string, std::vector<algo::SettingValue>> only;
   };
   std::vector<Variant> variants;
-  if (const toml::table* vs = doc["variants"].as_table()) {
-    for (const auto& [k, node] : *vs) {
-      Variant v{std::string(k.str()), {}, {}};
+  if (const toml::array* vs = doc["variant"].as_array()) {
+    for (const auto& node : *vs) {
       const toml::table* t = node.as_table();
-      if (t == nullptr) {
-        errors.push_back(where + "variant '" + v.name + "' must be a table of settings");
+      const auto name = t != nullptr ? (*t)["name"].value<std::string>() : std::nullopt;
+      if (!name || name->empty()) {
+        errors.push_back(where + "each [[variant]] needs a name (a string)");
         continue;
       }
-      v.settings = TableSettings(*t, where + "variant '" + v.name + "': ", {"only"}, errors);
+      Variant v{*name, {}, {}};
+      const std::string vw = where + "variant '" + v.name + "': ";
+      if (std::any_of(variants.begin(), variants.end(),
+                      [&](const Variant& o) { return o.name == v.name; })) {
+        errors.push_back(vw + "two variants have this name");
+      }
+      v.settings = TableSettings(*t, vw, {"name", "only"}, errors);
       if (const toml::table* only = (*t)["only"].as_table()) {
         for (const auto& [ok, on] : *only) {
-          const toml::array* list = on.as_array();
           auto& vals = v.only[std::string(ok.str())];
-          if (list == nullptr) {
-            vals.push_back(ValueOf(on, where + "variant '" + v.name + "' only "));
-            continue;
+          try {
+            if (const toml::array* list = on.as_array()) {
+              for (const auto& x : *list) vals.push_back(ValueOf(x, vw + "only "));
+            } else {
+              vals.push_back(ValueOf(on, vw + "only "));
+            }
+          } catch (const std::exception& e) {
+            errors.push_back(e.what());
           }
-          for (const auto& x : *list) vals.push_back(ValueOf(x, where + "only "));
         }
       }
       variants.push_back(std::move(v));
     }
+  } else if (doc.contains("variant")) {
+    errors.push_back(where + "variants are [[variant]] tables, each with a name");
   }
   if (variants.empty()) variants.push_back({"", {}, {}});
 
@@ -185,7 +198,7 @@ Grid ReadGrid(const std::string& path, const std::string& out) {
     }
   }
 
-  // The product: seed slowest, then variants, then the other axes.
+  // The product: seed slowest, then variants in file order, then the other axes.
   const Axis* seed_axis = nullptr;
   std::vector<const Axis*> others;
   for (const auto& a : axes) {
@@ -401,6 +414,35 @@ std::string LastLines(const fs::path& log, size_t count) {
   return s;
 }
 
+// "" when the run folder's config.toml (if any) holds the grid's settings for the run (where it
+// lives and its thread count aside), else the first key that differs.
+std::string SettingsDiffer(const fs::path& folder, const RunConfig& want) {
+  const fs::path file = folder / "config.toml";
+  if (!fs::exists(file)) return "";
+  RunConfig have;
+  try {
+    ApplyToml(ReadText(file.string()), file.string(), have);
+  } catch (const std::exception& e) {
+    return e.what();
+  }
+  if (have.algo != want.algo) return "algo is " + have.algo + ", the grid says " + want.algo;
+  for (const auto& e : EngineSettingsTable().entries()) {
+    const std::string& k = e.desc.key;
+    if (k == "out" || k == "threads" || k == "verbosity") continue;
+    if (have.Get(k) != want.Get(k)) {
+      return k + " is " + algo::FormatSetting(have.Get(k)) + ", the grid says " +
+             algo::FormatSetting(want.Get(k));
+    }
+  }
+  for (const auto& d : want.learner().descs()) {
+    if (have.Get(d.key) != want.Get(d.key)) {
+      return d.key + " is " + algo::FormatSetting(have.Get(d.key)) + ", the grid says " +
+             algo::FormatSetting(want.Get(d.key));
+    }
+  }
+  return "";
+}
+
 std::string SelfExecutable() {
   char buf[PATH_MAX];
   const ssize_t n = readlink("/proc/self/exe", buf, sizeof buf - 1);
@@ -461,6 +503,8 @@ int RunSweep(const SweepOptions& o, std::ostream& out, std::ostream& err) {
       if (s == State::kInterrupted || s == State::kRunning) {
         what += fmt::format(" at step {} of {}", std::max<int64_t>(step, 0), r->config.steps);
       }
+      const std::string differs = SettingsDiffer(f.folder, r->config);
+      if (!differs.empty()) what = "its folder holds other settings: " + differs;
       if (s == State::kFailed) {
         std::string first = LastLines(f.failed, 1);
         if (!first.empty() && first.back() == '\n') first.pop_back();
@@ -482,7 +526,13 @@ int RunSweep(const SweepOptions& o, std::ostream& out, std::ostream& err) {
     int64_t step = -1;
     const RunFiles f = FilesOf(o.out, *r);
     const State s = StateOf(f, *r, &step);
-    if (s == State::kDone) {
+    const std::string differs = SettingsDiffer(f.folder, r->config);
+    if (!differs.empty()) {
+      ++failed;
+      err << "bsac sweep: " << r->name << ": its folder " << f.folder.string()
+          << " holds a run with other settings (" << differs
+          << "); move the folder away or give the grid its settings back\n";
+    } else if (s == State::kDone) {
       ++done;
     } else if (s == State::kRunning) {
       out << "bsac sweep: " << r->name << " is running in another process; skipped\n";

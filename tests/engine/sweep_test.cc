@@ -1,0 +1,191 @@
+// `bsac sweep` with the real binary: a small grid run two at a time, stopped by SIGTERM,
+// continued and finished equals the same runs made alone; shards cover the grid once; a bad
+// grid reports every error before anything starts.
+#include "engine/sweep.h"
+
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <set>
+#include <thread>
+
+#include "engine/checkpoint_keeper.h"
+#include "io/h5_file.h"
+#include "tests/support/process.h"
+
+extern char** environ;
+
+namespace bsac::engine {
+namespace {
+
+namespace fs = std::filesystem;
+using bsac::testing::BsacBinary;
+using bsac::testing::RunProcess;
+
+fs::path Fresh(const std::string& name) {
+  const fs::path dir = fs::path(::testing::TempDir()) / name;
+  fs::remove_all(dir);
+  return dir;
+}
+
+fs::path WriteGrid(const std::string& name, const std::string& text) {
+  const fs::path path = fs::path(::testing::TempDir()) / name;
+  std::ofstream(path) << text;
+  return path;
+}
+
+constexpr const char* kGrid = R"(steps = 3000
+eval_every = 1000
+eval_episodes = 1
+random_steps = 300
+hidden = 32
+batch = 64
+bsn = "sac"
+
+[axes]
+env = ["Hopper-v2", "Walker2d-v2"]
+seed = [0, 1]
+)";
+
+// Every float dataset of a checkpoint but the trainer state, by path.
+std::map<std::string, std::vector<float>> Tensors(const std::string& file) {
+  const io::H5File f = io::H5File::Open(file);
+  std::map<std::string, std::vector<float>> out;
+  for (const auto& path : f.ListDatasets()) {
+    if (f.DatasetType(path) != io::DType::kFloat32) continue;
+    io::Shape shape;
+    out[path] = f.ReadAny<float>(path, &shape);
+  }
+  return out;
+}
+
+TEST(Sweep, InterruptedAndContinuedEqualsEachRunAlone) {
+  const fs::path grid = WriteGrid("sweep_grid.toml", kGrid);
+  const fs::path out = Fresh("sweep_out");
+  // Start, then SIGTERM once the first checkpoints exist.
+  std::vector<std::string> args = {BsacBinary(), "sweep", grid.string(), "--out", out.string(),
+                                   "--jobs", "2"};
+  std::vector<char*> argv;
+  for (auto& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  pid_t pid = 0;
+  ASSERT_EQ(posix_spawn(&pid, argv[0], nullptr, nullptr, argv.data(), environ), 0);
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+  while (CheckpointKeeper::List((out / "env=Hopper-v2_seed=0" / "checkpoints").string())
+             .empty() &&
+         std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  kill(pid, SIGTERM);
+  int status = 0;
+  waitpid(pid, &status, 0);
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 0);
+  const auto listed = RunProcess({BsacBinary(), "sweep", grid.string(), "--out", out.string(),
+                                  "--list"});
+  EXPECT_NE(listed.out.find("4 runs"), std::string::npos) << listed.out;
+  EXPECT_NE(listed.out.find("pending"), std::string::npos) << listed.out;  // seed 1 not begun
+
+  // The same command finishes it.
+  const auto again = RunProcess({BsacBinary(), "sweep", grid.string(), "--out", out.string(),
+                                 "--jobs", "2"});
+  ASSERT_EQ(again.exit_code, 0) << again.out << again.err;
+  EXPECT_NE(again.out.find("resuming env=Hopper-v2_seed=0"), std::string::npos)
+      << again.out;
+  EXPECT_NE(again.out.find("4 of 4 runs done"), std::string::npos) << again.out;
+  EXPECT_TRUE(fs::exists(out / "grid.toml"));
+
+  // Each run alone, from the config the sweep wrote for it.
+  for (const char* name : {"env=Hopper-v2_seed=0", "env=Walker2d-v2_seed=1"}) {
+    const fs::path alone = Fresh(std::string("sweep_alone_") + name);
+    const auto r = RunProcess({BsacBinary(), "train", "--config",
+                               (out / ".sweep" / (std::string(name) + ".toml")).string(), "--out",
+                               alone.string(), "-q"});
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    const auto a = Tensors((alone / "checkpoints" / "checkpoint-3000.h5").string());
+    const auto b = Tensors((out / name / "checkpoints" / "checkpoint-3000.h5").string());
+    ASSERT_FALSE(a.empty());
+    EXPECT_EQ(a, b) << name;
+  }
+}
+
+TEST(Sweep, ShardsCoverTheGridOnce) {
+  const fs::path grid = WriteGrid("sweep_shards.toml", kGrid);
+  const fs::path out = Fresh("sweep_shards");
+  std::multiset<std::string> seen;
+  for (const char* shard : {"0/2", "1/2"}) {
+    const auto r = RunProcess({BsacBinary(), "sweep", grid.string(), "--out", out.string(),
+                               "--shard", shard, "--list"});
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    std::istringstream lines(r.out);
+    std::string line;
+    while (std::getline(lines, line)) {
+      if (line.rfind("  env=", 0) == 0) seen.insert(line.substr(2, line.find(' ', 2) - 2));
+    }
+  }
+  const Grid g = ReadGrid(grid.string(), out.string());
+  ASSERT_EQ(g.runs.size(), 4u);
+  ASSERT_EQ(seen.size(), 4u);
+  for (const auto& r : g.runs) EXPECT_EQ(seen.count(r.name), 1u) << r.name;
+  // Seed first: both tasks of seed 0 come before seed 1.
+  EXPECT_EQ(g.runs[0].name, "env=Hopper-v2_seed=0");
+  EXPECT_EQ(g.runs[1].name, "env=Walker2d-v2_seed=0");
+  SweepOptions o;
+  EXPECT_THROW(ParseShard("2/2", o), std::invalid_argument);
+  EXPECT_THROW(ParseShard("1", o), std::invalid_argument);
+  ParseShard("3/8", o);
+  EXPECT_EQ(o.shard_index, 3);
+  EXPECT_EQ(o.shard_count, 8);
+}
+
+TEST(Sweep, VariantsMultiplyAndApplyWhereTheySay) {
+  const fs::path grid = WriteGrid("sweep_variants.toml", std::string(kGrid) + R"(
+[[variant]]
+name = "paper"
+variant = "v-network"
+only = {env = ["Walker2d-v2"]}
+
+[[variant]]
+name = "modern"
+)");
+  const Grid g = ReadGrid(grid.string(), Fresh("sweep_variants").string());
+  ASSERT_EQ(g.runs.size(), 6u);  // 2 seeds x (1 paper + 2 modern)
+  // Seed first, then the variants in file order.
+  EXPECT_EQ(g.runs[0].name, "paper_env=Walker2d-v2_seed=0");
+  EXPECT_EQ(g.runs[1].name, "modern_env=Hopper-v2_seed=0");
+  int paper = 0;
+  for (const auto& r : g.runs) {
+    if (r.variant != "paper") continue;
+    ++paper;
+    EXPECT_EQ(r.config.env, "Walker2d-v2");
+    EXPECT_EQ(std::get<double>(r.config.Get("reward_scale")), 2.0);  // implied by v-network
+    EXPECT_EQ(r.config.threads, 1);
+  }
+  EXPECT_EQ(paper, 2);
+}
+
+TEST(Sweep, EveryErrorOfABadGridIsReportedBeforeAnythingStarts) {
+  const fs::path grid = WriteGrid("sweep_bad.toml", R"(steps = 1000
+stepz = 5
+[axes]
+env = ["Hopper-v9", "Walker2d-v2"]
+bsn = ["hopper-3p"]
+)");
+  const fs::path out = Fresh("sweep_bad");
+  const auto r = RunProcess({BsacBinary(), "sweep", grid.string(), "--out", out.string()});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("nothing was started"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("unknown key 'stepz'"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("Hopper-v9"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("hopper-3p"), std::string::npos) << r.err;  // 6 actions of Walker2d
+  EXPECT_FALSE(fs::exists(out));
+}
+
+}  // namespace
+}  // namespace bsac::engine
