@@ -62,3 +62,11 @@ if(BSAC_BUILD_BENCH)
   find_package(benchmark QUIET)
   bsac_require(benchmark_FOUND "Google Benchmark" "libbenchmark-dev")
 endif()
+
+# Open MPI for `bsac sweep` under mpirun (engine/sweep.cc); on when found, the plain build needs
+# none of it.
+find_package(MPI QUIET COMPONENTS CXX)
+option(BSAC_MPI "bsac sweep shares a grid over MPI ranks (libopenmpi-dev)" ${MPI_CXX_FOUND})
+if(BSAC_MPI)
+  bsac_require(MPI_CXX_FOUND "MPI (C++ bindings of the C API)" "libopenmpi-dev openmpi-bin")
+endif()

@@ -30,6 +30,10 @@ target_link_libraries(engine PUBLIC vecenv algo io kernels
                              PRIVATE perf CLI11::CLI11 fmt::fmt tomlplusplus::tomlplusplus
                                      nlohmann_json::nlohmann_json)
 bsac_target_options(engine)
+if(BSAC_MPI)
+  target_link_libraries(engine PRIVATE MPI::MPI_CXX)
+  target_compile_definitions(engine PRIVATE BSAC_WITH_MPI)
+endif()
 
 add_executable(bsac main.cc)
 target_link_libraries(bsac PRIVATE engine)

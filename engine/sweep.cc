@@ -14,6 +14,8 @@
 #include <chrono>
 #include <cstring>
 #include <climits>
+#include <cstdlib>
+#include <memory>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -28,6 +30,10 @@
 #include "engine/checkpoint_keeper.h"
 #include "engine/signals.h"
 #include "engine/trainer.h"
+
+#ifdef BSAC_WITH_MPI
+#include <mpi.h>
+#endif
 
 extern char** environ;
 
@@ -105,7 +111,11 @@ Grid ReadGrid(const std::string& path, const std::string& out) {
   const std::string where = "grid " + path + ": ";
 
   // Base: top-level keys and [base].
-  Settings base = TableSettings(doc, where, {"base", "axes", "variant", "reference"}, errors);
+  Settings base =
+      TableSettings(doc, where, {"base", "axes", "variant", "variants", "reference"}, errors);
+  if (doc.contains("variants")) {
+    errors.push_back(where + "variants are [[variant]] tables, each with a name (docs/sweep.md)");
+  }
   if (const toml::table* b = doc["base"].as_table()) {
     const Settings more = TableSettings(*b, where + "[base] ", {}, errors);
     base.insert(base.end(), more.begin(), more.end());
@@ -469,29 +479,126 @@ pid_t Spawn(const std::vector<std::string>& args, const fs::path& log) {
   return pid;
 }
 
-}  // namespace
+// Where a sweep process takes its next run from: its own queue, or (under MPI) rank 0's.
+class Dispatcher {
+ public:
+  virtual ~Dispatcher() = default;
+  // The next run to start (an index into the grid), -1 when none is to be had now.
+  virtual int Next() = 0;
+  // No run will come any more (the queue is empty, or stopping).
+  virtual bool Finished() const = 0;
+  // Called every poll: answers other processes (rank 0).
+  virtual void Serve() {}
+  virtual void Stop() { stopping_ = true; }
+  // The process may leave once its own runs are over.
+  virtual bool MayLeave() const { return Finished(); }
 
-int RunSweep(const SweepOptions& o, std::ostream& out, std::ostream& err) {
+ protected:
+  bool stopping_ = false;
+};
+
+class LocalDispatcher : public Dispatcher {
+ public:
+  explicit LocalDispatcher(std::vector<int> queue) : queue_(std::move(queue)) {}
+  int Next() override { return stopping_ || next_ >= queue_.size() ? -1 : queue_[next_++]; }
+  bool Finished() const override { return stopping_ || next_ >= queue_.size(); }
+
+ protected:
+  std::vector<int> queue_;
+  size_t next_ = 0;
+};
+
+#ifdef BSAC_WITH_MPI
+constexpr int kRequestTag = 17, kAssignTag = 18;
+
+// Rank 0: its own queue, from which it also answers the other ranks' requests (-1: no more).
+class RootDispatcher : public LocalDispatcher {
+ public:
+  RootDispatcher(std::vector<int> queue, int ranks)
+      : LocalDispatcher(std::move(queue)), ranks_(ranks) {}
+  void Serve() override {
+    int flag = 0;
+    MPI_Status status;
+    while (MPI_Iprobe(MPI_ANY_SOURCE, kRequestTag, MPI_COMM_WORLD, &flag, &status) == MPI_SUCCESS &&
+           flag) {
+      int ignored = 0;
+      MPI_Recv(&ignored, 1, MPI_INT, status.MPI_SOURCE, kRequestTag, MPI_COMM_WORLD,
+               MPI_STATUS_IGNORE);
+      const int index = Next();
+      MPI_Send(&index, 1, MPI_INT, status.MPI_SOURCE, kAssignTag, MPI_COMM_WORLD);
+      if (index < 0) ++retired_;
+    }
+  }
+  bool MayLeave() const override { return Finished() && retired_ == ranks_ - 1; }
+
+ private:
+  int ranks_, retired_ = 0;
+};
+
+// Other ranks: one request at a time to rank 0.
+class WorkerDispatcher : public Dispatcher {
+ public:
+  int Next() override {
+    if (finished_) return -1;
+    if (!waiting_) {
+      const int ask = 0;
+      MPI_Send(&ask, 1, MPI_INT, 0, kRequestTag, MPI_COMM_WORLD);
+      MPI_Irecv(&reply_, 1, MPI_INT, 0, kAssignTag, MPI_COMM_WORLD, &request_);
+      waiting_ = true;
+    }
+    int flag = 0;
+    MPI_Test(&request_, &flag, MPI_STATUS_IGNORE);
+    if (!flag) return -1;
+    waiting_ = false;
+    if (reply_ < 0) finished_ = true;
+    // A run assigned while stopping is not started; its state stays on disk for next time.
+    return stopping_ ? -1 : reply_;
+  }
+  // Leaving needs rank 0's last word, so that it knows this rank is done.
+  bool Finished() const override { return finished_; }
+  void Stop() override { stopping_ = true; }
+
+ private:
+  bool waiting_ = false, finished_ = false;
+  int reply_ = -1;
+  MPI_Request request_{};
+};
+
+// MPI is used when the process was started by an MPI launcher.
+bool UnderMpi() {
+  return std::getenv("OMPI_COMM_WORLD_SIZE") != nullptr || std::getenv("PMI_SIZE") != nullptr ||
+         std::getenv("PMIX_RANK") != nullptr;
+}
+#endif
+
+int RunSweepRanked(const SweepOptions& o, std::ostream& out, std::ostream& err, int rank,
+                   int ranks) {
   Grid grid;
   try {
     grid = ReadGrid(o.grid, o.out);
   } catch (const std::invalid_argument& e) {
-    err << "bsac sweep: " << e.what() << "\n";
+    if (rank == 0) err << "bsac sweep: " << e.what() << "\n";
     return 2;
   }
   const fs::path meta = fs::path(o.out) / ".sweep";
-  fs::create_directories(meta);
-  {
+  const std::string who = ranks > 1 ? fmt::format("bsac sweep [rank {}]: ", rank) : "bsac sweep: ";
+  if (rank == 0) {
+    fs::create_directories(meta);
     std::ofstream g(fs::path(o.out) / "grid.toml");
     g << grid.resolved_toml;
     if (!g) throw std::runtime_error("sweep: cannot write " + (fs::path(o.out) / "grid.toml").string());
   }
   std::vector<const GridRun*> mine;
+  std::vector<int> mine_index;
   for (size_t i = 0; i < grid.runs.size(); ++i) {
-    if (static_cast<int>(i % o.shard_count) == o.shard_index) mine.push_back(&grid.runs[i]);
+    if (static_cast<int>(i % o.shard_count) == o.shard_index) {
+      mine.push_back(&grid.runs[i]);
+      mine_index.push_back(static_cast<int>(i));
+    }
   }
 
   if (o.list) {
+    if (rank != 0) return 0;
     out << fmt::format("{} runs", grid.runs.size());
     if (o.shard_count > 1) out << fmt::format(", {} in shard {}/{}", mine.size(), o.shard_index, o.shard_count);
     out << "\n";
@@ -516,42 +623,72 @@ int RunSweep(const SweepOptions& o, std::ostream& out, std::ostream& err) {
   }
 
   const std::string program = o.program.empty() ? SelfExecutable() : o.program;
+  // Under MPI one run per rank unless asked: the ranks are the parallelism.
   const int jobs = o.jobs > 0 ? o.jobs
-                              : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+                   : ranks > 1 ? 1
+                               : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   InstallStopSignals();
   std::map<pid_t, const GridRun*> running;
-  std::vector<const GridRun*> queue;
   int done = 0, failed = 0;
-  for (const GridRun* r : mine) {
-    int64_t step = -1;
-    const RunFiles f = FilesOf(o.out, *r);
-    const State s = StateOf(f, *r, &step);
-    const std::string differs = SettingsDiffer(f.folder, r->config);
-    if (!differs.empty()) {
-      ++failed;
-      err << "bsac sweep: " << r->name << ": its folder " << f.folder.string()
-          << " holds a run with other settings (" << differs
-          << "); move the folder away or give the grid its settings back\n";
-    } else if (s == State::kDone) {
-      ++done;
-    } else if (s == State::kRunning) {
-      out << "bsac sweep: " << r->name << " is running in another process; skipped\n";
-    } else if (s == State::kFailed && !o.retry_failed) {
-      ++failed;
-      err << "bsac sweep: " << r->name << " failed before (--retry-failed runs it again):\n"
-          << LastLines(f.failed, 5);
-    } else {
-      queue.push_back(r);
+  std::unique_ptr<Dispatcher> dispatcher;
+  if (rank == 0) {
+    // Rank 0 reads the states and holds the queue.
+    std::vector<int> queue;
+    for (size_t k = 0; k < mine.size(); ++k) {
+      const GridRun* r = mine[k];
+      int64_t step = -1;
+      const RunFiles f = FilesOf(o.out, *r);
+      const State s = StateOf(f, *r, &step);
+      const std::string differs = SettingsDiffer(f.folder, r->config);
+      if (!differs.empty()) {
+        ++failed;
+        err << who << r->name << ": its folder " << f.folder.string()
+            << " holds a run with other settings (" << differs
+            << "); move the folder away or give the grid its settings back\n";
+      } else if (s == State::kDone) {
+        ++done;
+      } else if (s == State::kRunning) {
+        out << who << r->name << " is running in another process; skipped\n";
+      } else if (s == State::kFailed && !o.retry_failed) {
+        ++failed;
+        err << who << r->name << " failed before (--retry-failed runs it again):\n"
+            << LastLines(f.failed, 5);
+      } else {
+        queue.push_back(mine_index[k]);
+      }
     }
+    out << fmt::format("{}{} runs in {}; {} done, {} to run, {} at once{}\n", who, mine.size(),
+                       o.out, done, queue.size(), jobs,
+                       ranks > 1 ? fmt::format(" on each of {} ranks", ranks) : "");
+#ifdef BSAC_WITH_MPI
+    if (ranks > 1) {
+      dispatcher = std::make_unique<RootDispatcher>(std::move(queue), ranks);
+    } else {
+      dispatcher = std::make_unique<LocalDispatcher>(std::move(queue));
+    }
+#else
+    dispatcher = std::make_unique<LocalDispatcher>(std::move(queue));
+#endif
+  } else {
+#ifdef BSAC_WITH_MPI
+    dispatcher = std::make_unique<WorkerDispatcher>();
+#endif
   }
-  out << fmt::format("bsac sweep: {} runs in {}; {} done, {} to run, {} at once\n", mine.size(),
-                     o.out, done, queue.size(), jobs);
   out.flush();
-  size_t next = 0;
   bool stopping = false;
-  while (!running.empty() || (next < queue.size() && !stopping)) {
-    while (!stopping && next < queue.size() && static_cast<int>(running.size()) < jobs) {
-      const GridRun& r = *queue[next++];
+  while (!running.empty() || !dispatcher->MayLeave()) {
+    dispatcher->Serve();
+    if (StopRequested() && !stopping) {
+      stopping = true;
+      dispatcher->Stop();
+      out << who << "stopping: every running run writes a checkpoint\n";
+      out.flush();
+      for (const auto& [child, run] : running) kill(child, SIGTERM);
+    }
+    while (static_cast<int>(running.size()) < jobs) {
+      const int index = dispatcher->Next();
+      if (index < 0) break;
+      const GridRun& r = grid.runs[static_cast<size_t>(index)];
       const RunFiles f = FilesOf(o.out, r);
       fs::remove(f.failed);
       std::vector<std::string> args;
@@ -568,18 +705,12 @@ int RunSweep(const SweepOptions& o, std::ostream& out, std::ostream& err) {
       const pid_t pid = Spawn(args, f.log);
       std::ofstream(f.pid) << pid << "\n";
       running[pid] = &r;
-      out << fmt::format("bsac sweep: {} {} (pid {})\n", step >= 0 ? "resuming" : "starting",
-                         r.name, pid);
+      out << fmt::format("{}{} {} (pid {})\n", who, step >= 0 ? "resuming" : "starting", r.name,
+                         pid);
       out.flush();
-    }
-    if (StopRequested() && !stopping) {
-      stopping = true;
-      out << "bsac sweep: stopping: every running run writes a checkpoint\n";
-      out.flush();
-      for (const auto& [child, run] : running) kill(child, SIGTERM);
     }
     int status = 0;
-    const pid_t pid = waitpid(-1, &status, WNOHANG);
+    const pid_t pid = running.empty() ? 0 : waitpid(-1, &status, WNOHANG);
     if (pid == 0) {
       std::this_thread::sleep_for(std::chrono::milliseconds(100));
       continue;
@@ -594,31 +725,59 @@ int RunSweep(const SweepOptions& o, std::ostream& out, std::ostream& err) {
     running.erase(it);
     const RunFiles f = FilesOf(o.out, r);
     fs::remove(f.pid);
-    int64_t step = -1;
     const bool exited = WIFEXITED(status);
     const int code = exited ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
     if (CheckpointStep(f.folder) >= r.config.steps) {
       ++done;
-      out << "bsac sweep: " << r.name << " done\n";
+      out << who << r.name << " done\n";
     } else if (exited && code == 0) {
-      step = CheckpointStep(f.folder);
-      out << fmt::format("bsac sweep: {} stopped at step {}\n", r.name, step);
+      out << fmt::format("{}{} stopped at step {}\n", who, r.name, CheckpointStep(f.folder));
     } else {
       ++failed;
       std::ofstream(f.failed) << fmt::format("exit code {}; the end of {}:\n", code, f.log.string())
                               << LastLines(f.log, 5);
-      err << fmt::format("bsac sweep: {} failed (exit code {}); the end of its log {}:\n", r.name,
+      err << fmt::format("{}{} failed (exit code {}); the end of its log {}:\n", who, r.name,
                          code, f.log.string())
           << LastLines(f.log, 5);
     }
     out.flush();
   }
   if (stopping || StopRequested()) {
-    out << "bsac sweep: stopped; run the same command again to continue\n";
+    out << who << "stopped; run the same command again to continue\n";
     return 0;
   }
-  out << fmt::format("bsac sweep: {} of {} runs done, {} failed\n", done, mine.size(), failed);
+  if (ranks == 1) {
+    out << fmt::format("{}{} of {} runs done, {} failed\n", who, done, mine.size(), failed);
+  } else {
+    out << fmt::format("{}{} runs done by this rank, {} failed\n", who, done, failed);
+  }
   return failed > 0 ? 1 : 0;
+}
+
+}  // namespace
+
+int RunSweep(const SweepOptions& o, std::ostream& out, std::ostream& err) {
+#ifdef BSAC_WITH_MPI
+  if (UnderMpi() && !o.list) {
+    MPI_Init(nullptr, nullptr);
+    int rank = 0, ranks = 1;
+    MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+    MPI_Comm_size(MPI_COMM_WORLD, &ranks);
+    int code = 0;
+    try {
+      code = RunSweepRanked(o, out, err, rank, ranks);
+    } catch (...) {
+      MPI_Abort(MPI_COMM_WORLD, 2);
+      throw;
+    }
+    // The sweep's result is the worst of the ranks'.
+    int worst = 0;
+    MPI_Allreduce(&code, &worst, 1, MPI_INT, MPI_MAX, MPI_COMM_WORLD);
+    MPI_Finalize();
+    return worst;
+  }
+#endif
+  return RunSweepRanked(o, out, err, 0, 1);
 }
 
 }  // namespace bsac::engine

@@ -9,6 +9,7 @@ BSAC_PACKAGES=(
   libmujoco-dev libqhull-dev libeigen3-dev libtbb-dev libhdf5-dev hdf5-tools
   libgtest-dev libbenchmark-dev libcli11-dev libtomlplusplus-dev libfmt-dev nlohmann-json3-dev
   libopenblas-pthread-dev libxsmm-dev gnuplot-nox python3 python3-numpy python3-h5py
+  openmpi-bin libopenmpi-dev
 )
 
 bsac_install_packages() {

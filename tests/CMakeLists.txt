@@ -10,14 +10,19 @@ add_dependencies(test_support bsac)
 
 # bsac_test(<name> <source> [libraries...]): one test binary, its tests registered with ctest.
 function(bsac_test name source)
+  cmake_parse_arguments(ARG "" "" "LABELS" ${ARGN})
   add_executable(${name} ${source})
-  target_link_libraries(${name} PRIVATE ${ARGN} test_support GTest::gtest_main)
+  target_link_libraries(${name} PRIVATE ${ARG_UNPARSED_ARGUMENTS} test_support GTest::gtest_main)
   target_compile_definitions(${name} PRIVATE
     BSAC_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     BSAC_ASSET_DIR="${PROJECT_SOURCE_DIR}/vecenv/assets"
     BSAC_REFERENCE_DIR="${PROJECT_SOURCE_DIR}/../shared/reference/gym_mujoco_assets")
   bsac_target_options(${name})
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+  if(ARG_LABELS)
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600 LABELS "${ARG_LABELS}")
+  else()
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+  endif()
 endfunction()
 
 # One list per room, so that the rooms' tests can be added to independently.

@@ -9,3 +9,7 @@ bsac_test(bench_test bench_test.cc engine)
 bsac_test(learner_interface_test learner_interface_test.cc engine)
 bsac_test(report_test report_test.cc engine)
 bsac_test(sweep_test sweep_test.cc engine io)
+if(BSAC_MPI)
+  # Open MPI's own allocations are reported as leaks under LeakSanitizer: Release pass only.
+  bsac_test(sweep_mpi_test sweep_mpi_test.cc engine io LABELS no_sanitizer)
+endif()
