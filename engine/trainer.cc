@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <optional>
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
@@ -411,10 +412,26 @@ int Trainer::Resume(const std::string& run_dir, std::FILE* log, int threads_over
   ApplyToml(ReadFile(config_path.string()), config_path.string(), config);
   config.out = run_dir;
   if (threads_override > 0) config.threads = threads_override;
-  const auto latest = CheckpointKeeper::Latest((dir / "checkpoints").string());
-  if (!latest) throw std::invalid_argument("run " + run_dir + " has no checkpoint to resume from");
+  // The newest checkpoint that reads: after a crash of the machine (not of the writer, whose
+  // writes are atomic) the newest file may be damaged.
+  const std::vector<std::string> all = CheckpointKeeper::List((dir / "checkpoints").string());
+  if (all.empty()) throw std::invalid_argument("run " + run_dir + " has no checkpoint to resume from");
+  std::optional<std::string> latest;
+  CheckpointInfo latest_info;
+  for (auto it = all.rbegin(); it != all.rend() && !latest; ++it) {
+    try {
+      latest_info = ReadCheckpointInfo(*it);
+      latest = *it;
+    } catch (const std::exception& e) {
+      std::fprintf(log, "bsac: skipping %s: %s\n", it->c_str(), e.what());
+    }
+  }
+  if (!latest) {
+    throw std::runtime_error("run " + run_dir + ": none of its " + std::to_string(all.size()) +
+                             " checkpoints can be read");
+  }
 
-  Trainer t(config, log, ReadCheckpointInfo(*latest).bsn_toml);
+  Trainer t(config, log, latest_info.bsn_toml);
   State& s = *t.s_;
   t.Build();
   t.Restore(*latest);

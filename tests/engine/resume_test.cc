@@ -126,6 +126,25 @@ TEST(Resume, SigtermThenResumeEqualsTheUninterruptedRun) {
   EXPECT_EQ(std::memcmp(a.data(), b.data(), a.size() * sizeof(float)), 0);
 }
 
+// A machine crash can leave the newest checkpoint damaged (a writer's own death cannot: its
+// writes are atomic): resume takes the newest one that reads, and says which it skipped.
+TEST(Resume, SkipsADamagedNewestCheckpoint) {
+  const fs::path run = Fresh("resume_damaged");
+  ASSERT_EQ(RunProcess(TrainArgs(run, 2000)).exit_code, 0);
+  const fs::path newest = run / "checkpoints" / "checkpoint-2000.h5";
+  ASSERT_TRUE(fs::exists(newest));
+  fs::resize_file(newest, fs::file_size(newest) / 2);
+  // Planned steps beyond the end, so that the resumed run has work to do.
+  std::string config = Read(run / "config.toml");
+  config.replace(config.find("steps = 2000"), 12, "steps = 2500");
+  std::ofstream(run / "config.toml") << config;
+  const auto r = RunProcess({BsacBinary(), "resume", run.string()});
+  ASSERT_EQ(r.exit_code, 0) << r.err << r.out;
+  EXPECT_NE(r.out.find("skipping " + newest.string()), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("checkpoint-1000.h5 at step 1000"), std::string::npos) << r.out;
+  EXPECT_TRUE(fs::exists(run / "checkpoints" / "checkpoint-2500.h5"));
+}
+
 TEST(Resume, AFolderWithoutACheckpointIsAClearError) {
   const fs::path dir = Fresh("resume_empty");
   fs::create_directories(dir);

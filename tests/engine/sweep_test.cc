@@ -12,6 +12,7 @@
 #include <chrono>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <set>
 #include <thread>
 
@@ -100,6 +101,14 @@ TEST(Sweep, InterruptedAndContinuedEqualsEachRunAlone) {
       << again.out;
   EXPECT_NE(again.out.find("4 of 4 runs done"), std::string::npos) << again.out;
   EXPECT_TRUE(fs::exists(out / "grid.toml"));
+  // The report over the finished grid: one group per task, two seeds each.
+  const auto report = RunProcess({BsacBinary(), "report", out.string(), "--budgets", "3000"});
+  ASSERT_EQ(report.exit_code, 0) << report.err;
+  std::ifstream md(out / "report" / "report.md");
+  const std::string text((std::istreambuf_iterator<char>(md)), {});
+  EXPECT_NE(text.find("## Hopper-v2"), std::string::npos) << text;
+  EXPECT_NE(text.find("| env=Hopper-v2 | 2 | "), std::string::npos) << text;
+  EXPECT_NE(text.find("| env=Walker2d-v2 | 2 | "), std::string::npos) << text;
 
   // Each run alone, from the config the sweep wrote for it.
   for (const char* name : {"env=Hopper-v2_seed=0", "env=Walker2d-v2_seed=1"}) {
