@@ -15,6 +15,8 @@ add_library(algo STATIC
   registry.cc
   replay.cc
   settings.cc
+  shard_arena.cc
+  td3.cc
 )
 target_include_directories(algo PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(algo PUBLIC kernels PRIVATE TBB::tbb tomlplusplus::tomlplusplus)

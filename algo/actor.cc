@@ -582,4 +582,15 @@ std::vector<FileAttribute> DagActor::Describe() const {
   return a;
 }
 
+std::vector<FileAttribute> BsnAttributes(const BsnSpec& spec) {
+  std::vector<FileAttribute> out = {{"bsn", "name", spec.name()}};
+  for (int i = 0; i < spec.num_nodes(); ++i) {
+    const std::string g = "bsn/nodes/" + spec.node(i).name;
+    out.push_back({g, "actions", std::vector<int64_t>(spec.node(i).actions.begin(),
+                                                      spec.node(i).actions.end())});
+    out.push_back({g, "parents", spec.node(i).parents});
+  }
+  return out;
+}
+
 }  // namespace bsac::algo

@@ -179,4 +179,8 @@ class DagActor {
   int max_parent_ = 0;
 };
 
+// A BSN as attributes of the group /bsn (name) and /bsn/nodes/<node> (actions, parents), for
+// the checkpoints of every learner with a DAG actor.
+std::vector<FileAttribute> BsnAttributes(const BsnSpec& spec);
+
 }  // namespace bsac::algo

@@ -5,14 +5,9 @@
 
 #include "algo/bsac.h"
 #include "algo/registry.h"
-#include "kernels/rng.h"
 
 namespace bsac::algo {
 namespace {
-
-// Stream ids of the exploration draws (the updates use their own, by update index).
-constexpr uint64_t kRandomActionStream = 0x52414e44;  // warm-up actions, by step
-constexpr uint64_t kPolicyStreamBase = 1ull << 40;    // exploration noise of step t: base + t
 
 BsnSpec SpecFor(const BsacConfig& c, const LearnerContext& ctx) {
   return ctx.structure_toml.empty() ? LoadBsn(c.bsn, ctx.action_size)
@@ -99,12 +94,10 @@ std::string BsacLearner::Summary() const {
 }
 
 void BsacLearner::Explore(const float* obs, int count, int64_t step, float* action) {
-  const int a = actor_.action_size();
   if (step < config_.random_steps) {
-    kernels::FillUniform(action, int64_t{count} * a, -1.0f, 1.0f, config_.seed,
-                         kRandomActionStream, static_cast<uint64_t>(step) * a);
+    WarmupActions(action, count, actor_.action_size(), config_.seed, step);
   } else {
-    Act(obs, count, false, kPolicyStreamBase + static_cast<uint64_t>(step), action);
+    Act(obs, count, false, kExplorationStreamBase + static_cast<uint64_t>(step), action);
   }
 }
 
@@ -119,11 +112,9 @@ void BsacLearner::Observe(const Transitions& t) {
 
 void BsacLearner::Learn(int64_t steps) {
   if (!replay_) throw std::logic_error("BsacLearner::Learn: made without num_envs");
-  const int64_t starts = learning_starts();
-  if (steps < starts || replay_->size() < config_.batch) return;
-  // Updates due: updates_per_step for every step from the one that reached learning_starts.
-  const int64_t target = static_cast<int64_t>(
-      std::floor((steps - starts + replay_->num_envs()) * config_.updates_per_step));
+  if (replay_->size() < config_.batch) return;
+  const int64_t target =
+      UpdatesDue(steps, learning_starts(), replay_->num_envs(), config_.updates_per_step);
   while (updates_ < target) {
     replay_->Sample(config_.batch, config_.seed, static_cast<uint64_t>(updates_), batch_);
     last_stats_ = Update(batch_, static_cast<uint64_t>(updates_));
@@ -242,15 +233,7 @@ std::vector<Learner::Identity> BsacLearner::Identities() const {
 }
 
 std::vector<FileAttribute> BsacLearner::StructureAttributes() const {
-  const BsnSpec& spec = actor_.spec();
-  std::vector<FileAttribute> out = {{"bsn", "name", spec.name()}};
-  for (int i = 0; i < spec.num_nodes(); ++i) {
-    const std::string g = "bsn/nodes/" + spec.node(i).name;
-    out.push_back({g, "actions", std::vector<int64_t>(spec.node(i).actions.begin(),
-                                                      spec.node(i).actions.end())});
-    out.push_back({g, "parents", spec.node(i).parents});
-  }
-  return out;
+  return BsnAttributes(actor_.spec());
 }
 
 }  // namespace bsac::algo

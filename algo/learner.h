@@ -150,4 +150,13 @@ class Learner {
   virtual ReplayBuffer* replay() { return nullptr; }
 };
 
+// The schedule of off-policy learners: once `steps` env steps are done (E = num_envs per
+// step), the updates due are updates_per_step for every step from the one that reached
+// learning_starts; 0 before.
+int64_t UpdatesDue(int64_t steps, int64_t learning_starts, int num_envs, double updates_per_step);
+// Uniform warm-up actions in [-1, 1] of env step `step`, a pure function of (seed, step).
+void WarmupActions(float* action, int count, int action_size, uint64_t seed, int64_t step);
+// The stream of env step t's exploration noise: kExplorationStreamBase + t.
+inline constexpr uint64_t kExplorationStreamBase = 1ull << 40;
+
 }  // namespace bsac::algo

@@ -35,5 +35,7 @@ void RegisterAlgorithm(Algorithm algorithm);
 
 // The built-in entries (defined next to each algorithm's code).
 Algorithm BsacAlgorithm();
+Algorithm Td3Algorithm();
+Algorithm DdpgAlgorithm();
 
 }  // namespace bsac::algo

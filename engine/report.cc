@@ -4,12 +4,12 @@
 #include <toml++/toml.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <map>
 #include <random>
-#include <regex>
 #include <set>
 #include <sstream>
 #include <stdexcept>
@@ -83,8 +83,26 @@ void ReadRun(const fs::path& csv, Run& run) {
 
 // The run's name without its seed: "paper_bsn=sac_seed=3" -> "paper_bsn=sac", "x-s2" -> "x".
 std::string WithoutSeed(const std::string& name) {
-  std::string s = std::regex_replace(name, std::regex("[_-]?seed=[0-9]+"), "");
-  s = std::regex_replace(s, std::regex("-s[0-9]+$"), "");
+  const auto digits_end = [](const std::string& s, size_t at) {
+    while (at < s.size() && std::isdigit(static_cast<unsigned char>(s[at]))) ++at;
+    return at;
+  };
+  std::string s = name;
+  size_t at = 0;
+  while ((at = s.find("seed=", at)) != std::string::npos) {
+    const size_t stop = digits_end(s, at + 5);
+    if (stop == at + 5) {
+      at += 5;
+      continue;
+    }
+    const size_t from = at > 0 && (s[at - 1] == '_' || s[at - 1] == '-') ? at - 1 : at;
+    s.erase(from, stop - from);
+    at = from;
+  }
+  const size_t dash = s.rfind("-s");
+  if (dash != std::string::npos && dash + 2 < s.size() && digits_end(s, dash + 2) == s.size()) {
+    s.erase(dash);
+  }
   return s.empty() ? name : s;
 }
 

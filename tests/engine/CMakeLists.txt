@@ -13,3 +13,4 @@ if(BSAC_MPI)
   # Open MPI's own allocations are reported as leaks under LeakSanitizer: Release pass only.
   bsac_test(sweep_mpi_test sweep_mpi_test.cc engine io LABELS no_sanitizer)
 endif()
+bsac_test(td3_run_test td3_run_test.cc engine io)

@@ -121,23 +121,23 @@ TEST(RunConfig, SettingOfAnotherAlgorithmIsRefused) {
     double noise = 0.1;
   };
   static const algo::SettingsTable<Other> table =
-      algo::SettingsTable<Other>().Add("exploration_noise", &Other::noise, "noise");
+      algo::SettingsTable<Other>().Add("other_test_noise", &Other::noise, "noise");
   algo::Algorithm other;
   other.name = "other-test";
   other.defaults = [] { return table.Make(); };
   algo::RegisterAlgorithm(other);
   RunConfig c;
   try {
-    c.Set("exploration_noise", 0.2, "--exploration-noise: ");
+    c.Set("other_test_noise", 0.2, "--other-test-noise: ");
     FAIL();
   } catch (const std::invalid_argument& e) {
     EXPECT_STREQ(e.what(),
-                 "--exploration-noise: 'exploration_noise' is a setting of algorithm "
+                 "--other-test-noise: 'other_test_noise' is a setting of algorithm "
                  "'other-test' and does not apply to 'bsac'");
   }
   RunConfig o("other-test");
-  o.Set("exploration_noise", 0.2);
-  EXPECT_DOUBLE_EQ(F(o, "exploration_noise"), 0.2);
+  o.Set("other_test_noise", 0.2);
+  EXPECT_DOUBLE_EQ(F(o, "other_test_noise"), 0.2);
   EXPECT_THROW(o.Set("actor_lr", 1e-3), std::invalid_argument);
 }
 

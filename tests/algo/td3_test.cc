@@ -1,0 +1,214 @@
+#include "algo/td3.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+#include <map>
+#include <random>
+
+#include "algo/bsn.h"
+#include "algo/registry.h"
+
+namespace bsac::algo {
+namespace {
+
+struct Case {
+  std::string preset, algo;
+  int obs_size = 0, action_size = 0, hidden = 0, batch = 0;
+  std::map<std::string, std::vector<double>> tensors;
+  const std::vector<double>& operator[](const std::string& name) const {
+    const auto it = tensors.find(name);
+    if (it == tensors.end()) throw std::runtime_error("reference lacks " + name);
+    return it->second;
+  }
+};
+
+std::vector<Case> ReadCases(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error("cannot read " + path);
+  std::string header;
+  std::getline(in, header);
+  if (header.find("format: td3-update-reference v1") == std::string::npos) {
+    throw std::runtime_error(path + ": not a td3-update-reference v1 file");
+  }
+  std::vector<Case> cases;
+  std::string word;
+  while (in >> word) {
+    if (word == "case") {
+      cases.emplace_back();
+      Case& c = cases.back();
+      in >> c.preset >> c.algo >> c.obs_size >> c.action_size >> c.hidden >> c.batch;
+    } else if (word == "tensor") {
+      std::string name;
+      size_t n = 0;
+      in >> name >> n;
+      std::vector<double> v(n);
+      for (auto& x : v) in >> x;
+      cases.back().tensors[name] = std::move(v);
+    } else if (word != "end") {
+      throw std::runtime_error(path + ": unexpected token " + word);
+    }
+  }
+  return cases;
+}
+
+// max over elements of |a - b| / (1e-5 (|b| + rms(b))): <= 1 passes.
+double WorstRelative(const float* a, const std::vector<double>& b) {
+  double rms = 0;
+  for (double x : b) rms += x * x;
+  rms = std::sqrt(rms / b.size());
+  double worst = 0;
+  for (size_t i = 0; i < b.size(); ++i) {
+    worst = std::max(worst, std::abs(a[i] - b[i]) / (1e-5 * (std::abs(b[i]) + rms) + 1e-30));
+  }
+  return worst;
+}
+
+Td3Config ReferenceConfig(const Case& rc) {
+  Td3Config c = rc.algo == "ddpg" ? DdpgDefaults() : Td3Config{};
+  c.hidden = rc.hidden;
+  c.gamma = 0.99;
+  c.tau = 0.05;
+  c.actor_lr = c.critic_lr = 1e-3;
+  c.noise_clip = 0.3;
+  c.shard_size = 4;  // two shards, so that the reduction is part of the test
+  return c;
+}
+
+class Td3Reference : public ::testing::TestWithParam<int> {};
+
+// Two updates (TD3: the first without the actor, the second with it and the targets; DDPG:
+// both with) against PyTorch in float64 (tests/reference/td3_update.py).
+TEST_P(Td3Reference, TwoUpdatesMatchPyTorch) {
+  const auto cases = ReadCases(std::string(BSAC_SOURCE_DIR) + "/tests/algo/td3_update_reference.txt");
+  ASSERT_LT(GetParam(), static_cast<int>(cases.size()));
+  const Case& rc = cases[GetParam()];
+  SCOPED_TRACE(rc.preset + " / " + rc.algo);
+  Td3Learner learner(MakeBsnPreset(rc.preset, rc.action_size), rc.obs_size,
+                     std::vector<float>(rc.action_size, 1.0f), ReferenceConfig(rc), 2);
+  auto load = [&](kernels::ParamArena& arena, const std::string& prefix) {
+    for (int i = 0; i < static_cast<int>(arena.views().size()); ++i) {
+      const auto& v = rc[prefix + arena.views()[i].name];
+      ASSERT_EQ(static_cast<int64_t>(v.size()), arena.views()[i].size) << arena.views()[i].name;
+      for (size_t j = 0; j < v.size(); ++j) arena.Param(i)[j] = static_cast<float>(v[j]);
+    }
+  };
+  load(learner.actor_params(), "init/");
+  load(learner.critic_params(), "init/");
+  learner.actor_target_params().CopyValuesFrom(learner.actor_params());
+  learner.critic_target_params().CopyValuesFrom(learner.critic_params());
+
+  const int b = rc.batch, a = rc.action_size;
+  ReplayBatch batch;
+  batch.batch = b;
+  batch.obs.assign(rc["batch/obs"].begin(), rc["batch/obs"].end());
+  batch.next_obs.assign(rc["batch/next_obs"].begin(), rc["batch/next_obs"].end());
+  batch.reward.assign(rc["batch/reward"].begin(), rc["batch/reward"].end());
+  batch.terminated.assign(rc["batch/terminated"].begin(), rc["batch/terminated"].end());
+  batch.action.resize(size_t(a) * b);
+  for (int s = 0; s < b; ++s) {
+    for (int d = 0; d < a; ++d) batch.action[d * b + s] = static_cast<float>(rc["batch/action"][s * a + d]);
+  }
+  for (int u = 0; u < 2; ++u) {
+    const auto& eps = rc["batch/eps" + std::to_string(u)];
+    const std::vector<float> noise(eps.begin(), eps.end());
+    const Td3Stats st = learner.Update(batch, u, noise.data());
+    EXPECT_NEAR(st.critic_loss, rc["loss/critic" + std::to_string(u)][0],
+                1e-5 * (1 + std::abs(rc["loss/critic" + std::to_string(u)][0])));
+    const std::string actor_loss = "loss/actor" + std::to_string(u);
+    if (rc.tensors.count(actor_loss)) {
+      EXPECT_NEAR(st.actor_loss, rc[actor_loss][0], 1e-5 * (1 + std::abs(rc[actor_loss][0])));
+    }
+  }
+  auto compare = [&](kernels::ParamArena& arena, const std::string& prefix) {
+    for (int i = 0; i < static_cast<int>(arena.views().size()); ++i) {
+      const auto& view = arena.views()[i];
+      EXPECT_LE(WorstRelative(arena.Param(i), rc[prefix + view.name]), 1.0) << prefix << view.name;
+    }
+  };
+  compare(learner.actor_params(), "after/");
+  compare(learner.critic_params(), "after/");
+  compare(learner.actor_target_params(), "target/");
+  compare(learner.critic_target_params(), "target/");
+}
+
+INSTANTIATE_TEST_SUITE_P(Cases, Td3Reference, ::testing::Values(0, 1, 2));
+
+ReplayBatch RandomBatch(int obs_size, int action_size, int batch, uint32_t seed) {
+  std::mt19937 gen(seed);
+  std::normal_distribution<float> n;
+  ReplayBatch rb;
+  rb.batch = batch;
+  for (int i = 0; i < batch * obs_size; ++i) rb.obs.push_back(n(gen)), rb.next_obs.push_back(n(gen));
+  for (int i = 0; i < batch * action_size; ++i) rb.action.push_back(std::tanh(n(gen)));
+  for (int i = 0; i < batch; ++i) rb.reward.push_back(n(gen)), rb.terminated.push_back(i % 7 == 0);
+  return rb;
+}
+
+// The shard split is fixed: 1 and 2 threads give the same bits. And TD3's actor waits for
+// every second update, DDPG's moves at every one.
+TEST(Td3Learner, ThreadCountDoesNotChangeTheBitsAndTheDelayHolds) {
+  const auto run = [](const Td3Config& c, int threads, int updates) {
+    Td3Learner l(MakeBsnPreset("hopper-3p", 3), 11, {1, 1, 1}, c, threads);
+    for (int u = 0; u < updates; ++u) l.Update(RandomBatch(11, 3, 256, u), u);
+    std::vector<float> all(l.actor_params().data(), l.actor_params().data() + l.actor_params().size());
+    all.insert(all.end(), l.critic_params().data(), l.critic_params().data() + l.critic_params().size());
+    all.insert(all.end(), l.critic_target_params().data(),
+               l.critic_target_params().data() + l.critic_target_params().size());
+    return all;
+  };
+  Td3Config c;
+  c.hidden = 32;
+  EXPECT_EQ(run(c, 1, 3), run(c, 2, 3));
+  const auto actor_of = [](const Td3Config& cfg, int updates) {
+    Td3Learner l(MakeBsnPreset("hopper-3p", 3), 11, {1, 1, 1}, cfg, 1);
+    for (int u = 0; u < updates; ++u) l.Update(RandomBatch(11, 3, 64, u), u);
+    return std::vector<float>(l.actor_params().data(), l.actor_params().data() + l.actor_params().size());
+  };
+  EXPECT_EQ(actor_of(c, 0), actor_of(c, 1));  // TD3: no actor step after the first update
+  EXPECT_NE(actor_of(c, 1), actor_of(c, 2));
+  Td3Config d = DdpgDefaults();
+  d.hidden = 32;
+  EXPECT_NE(actor_of(d, 0), actor_of(d, 1));  // DDPG: every update
+}
+
+// Exploration adds clipped Gaussian noise to the deterministic action; the deterministic action
+// is tanh of the mean head (its log-std rows never enter).
+TEST(Td3Learner, ExplorationIsTheDeterministicActionPlusClippedNoise) {
+  Td3Config c;
+  c.hidden = 32;
+  c.random_steps = 0;
+  c.exploration_noise = 0.1;
+  Td3Learner l(MakeBsnPreset("sac", 3), 11, {1, 1, 1}, c, 1);
+  std::vector<float> obs(11, 0.3f), det(3), noisy(3);
+  l.Act(obs.data(), 1, true, 0, det.data());
+  l.Explore(obs.data(), 1, 7, noisy.data());
+  double diff = 0;
+  for (int d = 0; d < 3; ++d) {
+    EXPECT_LE(std::abs(noisy[d]), 1.0f);
+    EXPECT_LT(std::abs(noisy[d] - det[d]), 0.6f);  // 6 sigma
+    diff += std::abs(noisy[d] - det[d]);
+  }
+  EXPECT_GT(diff, 0.0);
+  // The same step draws the same noise.
+  std::vector<float> again(3);
+  l.Explore(obs.data(), 1, 7, again.data());
+  EXPECT_EQ(again, noisy);
+}
+
+TEST(Td3Registry, DdpgIsTd3WithOneCriticNoSmoothingAndNoDelay) {
+  const auto s = FindAlgorithm("ddpg").defaults();
+  const Td3Config& d = SettingsOf<Td3Config>(*s);
+  EXPECT_FALSE(d.twin_critics);
+  EXPECT_EQ(d.policy_delay, 1);
+  EXPECT_EQ(d.policy_noise, 0.0);
+  const auto t = FindAlgorithm("td3").defaults();
+  const Td3Config& c = SettingsOf<Td3Config>(*t);
+  EXPECT_TRUE(c.twin_critics);
+  EXPECT_EQ(c.policy_delay, 2);
+  EXPECT_EQ(c.random_steps, 25000);  // the authors' start steps
+}
+
+}  // namespace
+}  // namespace bsac::algo

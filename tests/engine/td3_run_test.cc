@@ -1,0 +1,109 @@
+// TD3 and DDPG through the whole program: train, evaluate, resume exactly, and the numpy loader
+// reading their checkpoints' deterministic action.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <filesystem>
+#include <sstream>
+
+#include "engine/checkpoint.h"
+#include "engine/policy.h"
+#include "engine/trainer.h"
+#include "io/h5_file.h"
+#include "tests/support/process.h"
+
+namespace bsac::engine {
+namespace {
+
+namespace fs = std::filesystem;
+using bsac::testing::BsacBinary;
+using bsac::testing::RunProcess;
+
+fs::path Fresh(const std::string& name) {
+  const fs::path dir = fs::path(::testing::TempDir()) / name;
+  fs::remove_all(dir);
+  return dir;
+}
+
+std::vector<std::string> Args(const std::string& algo, const fs::path& out, const char* bsn) {
+  return {BsacBinary(), "train", "--algo", algo, "--env", "Hopper-v2", "--bsn", bsn, "--hidden",
+          "32", "--batch", "64", "--steps", "2000", "--random-steps", "500", "--eval-every",
+          "1000", "--eval-episodes", "2", "--threads", "1", "--seed", "4", "--out", out.string(),
+          "-q"};
+}
+
+std::map<std::string, std::vector<float>> Tensors(const std::string& file) {
+  const io::H5File f = io::H5File::Open(file);
+  std::map<std::string, std::vector<float>> out;
+  for (const auto& path : f.ListDatasets()) {
+    if (f.DatasetType(path) != io::DType::kFloat32) continue;
+    io::Shape shape;
+    out[path] = f.ReadAny<float>(path, &shape);
+  }
+  return out;
+}
+
+class Td3Run : public ::testing::TestWithParam<std::pair<const char*, const char*>> {};
+
+TEST_P(Td3Run, TrainsEvaluatesAndResumesExactly) {
+  const auto [algo, bsn] = GetParam();
+  const std::string tag = std::string(algo) + "_" + bsn;
+  const fs::path whole = Fresh("td3run_whole_" + tag), cut = Fresh("td3run_cut_" + tag);
+  ASSERT_EQ(RunProcess(Args(algo, whole, bsn)).exit_code, 0);
+  const std::string last = (whole / "checkpoints" / "checkpoint-2000.h5").string();
+  EXPECT_EQ(io::H5File::Open(last).GetString("/", "algorithm"), algo);
+  EXPECT_TRUE(io::H5File::Open(last).Exists("actor_target"));
+
+  // The same run, cut back to its checkpoint at 1000 (with the matching replay dump) and resumed.
+  ASSERT_EQ(RunProcess(Args(algo, cut, bsn)).exit_code, 0);
+  fs::remove(cut / "checkpoints" / "checkpoint-2000.h5");
+  // Rebuild the replay dump of step 1000 by training a third copy to 1000 steps.
+  const fs::path half = Fresh("td3run_half_" + tag);
+  std::vector<std::string> h = Args(algo, half, bsn);
+  h[std::find(h.begin(), h.end(), "--steps") - h.begin() + 1] = "1000";
+  ASSERT_EQ(RunProcess(h).exit_code, 0);
+  fs::copy_file(half / "checkpoints" / "replay.h5", cut / "checkpoints" / "replay.h5",
+                fs::copy_options::overwrite_existing);
+  const auto resumed = RunProcess({BsacBinary(), "resume", cut.string()});
+  ASSERT_EQ(resumed.exit_code, 0) << resumed.err;
+  EXPECT_EQ(Tensors((cut / "checkpoints" / "checkpoint-2000.h5").string()), Tensors(last));
+
+  const auto eval = RunProcess({BsacBinary(), "eval", last, "--episodes", "2"});
+  EXPECT_EQ(eval.exit_code, 0) << eval.err;
+  EXPECT_NE(eval.out.find("over 2 episodes"), std::string::npos) << eval.out;
+
+  // The numpy loader's action is the C++ policy's deterministic action.
+  const char* python = "/usr/bin/python3";
+  if (access(python, X_OK) != 0 ||
+      RunProcess({python, "-c", "import h5py, numpy"}).exit_code != 0) {
+    GTEST_SKIP() << "needs /usr/bin/python3 with h5py and numpy";
+  }
+  LoadedPolicy p = LoadPolicy(last, "", 0, 1);
+  std::vector<float> obs(11);
+  std::string arg;
+  for (int j = 0; j < 11; ++j) {
+    obs[j] = std::sin(0.7f * j) * 1.5f;
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.9g", obs[j]);
+    arg += (j ? "," : "") + std::string(buf);
+  }
+  const auto py = RunProcess({python, std::string(BSAC_SOURCE_DIR) + "/tools/load_checkpoint.py",
+                              last, "--obs", arg});
+  ASSERT_EQ(py.exit_code, 0) << py.err;
+  std::vector<float> act(3);
+  p.learner->Act(obs.data(), 1, true, 0, act.data());
+  std::istringstream in(py.out);
+  for (int d = 0; d < 3; ++d) {
+    double v = NAN;
+    ASSERT_TRUE(in >> v) << py.out;
+    EXPECT_NEAR(v, act[d], 1e-5) << d;  // Hopper's bounds are [-1, 1]
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Algorithms, Td3Run,
+                         ::testing::Values(std::pair{"td3", "sac"}, std::pair{"ddpg", "sac"},
+                                           std::pair{"td3", "hopper-3p"}));
+
+}  // namespace
+}  // namespace bsac::engine
