@@ -60,6 +60,17 @@ void RegisterAll() {
       {"sac", hopper},   {"hopper-3p", hopper},     {"sac", walker},
       {"walker2d-5p", walker}, {"sac", humanoid}, {"humanoid-3p", humanoid},
       {"humanoid-5p", humanoid}, {"humanoid-9p", humanoid}};
+  for (const Task& task : {hopper, walker, humanoid}) {
+    for (const char* algo : {"td3", "ddpg"}) {
+      benchmark::RegisterBenchmark(("Update" + std::string(algo == std::string("td3") ? "TD3" : "DDPG") +
+                                    "/sac/" + task.name).c_str(),
+                                   BM_Update, "sac", task, algo)
+          ->ArgsProduct({{256, 1024}, {1, 2}})
+          ->ArgNames({"batch", "threads"})
+          ->UseRealTime()
+          ->Unit(benchmark::kMillisecond);
+    }
+  }
   for (const auto& [preset, task] : rows) {
     benchmark::RegisterBenchmark(("Update/" + preset + "/" + task.name).c_str(), BM_Update, preset,
                                  task, "target-q")

@@ -192,27 +192,44 @@ class Bench {
             {"walker2d-5p", "Walker2d-v2"}, {"sac", "Humanoid-v2"},   {"humanoid-3p", "Humanoid-v2"},
             {"humanoid-5p", "Humanoid-v2"}, {"humanoid-9p", "Humanoid-v2"}};
   }
+  // The update rows: every net under BSAC, and TD3 and DDPG on each task's one-node actor.
+  struct UpdateRow {
+    Net net;
+    std::string algo;  // "target-q" (BSAC/SAC), "td3", "ddpg"
+  };
+  std::vector<UpdateRow> UpdateRows() const {
+    std::vector<UpdateRow> rows;
+    for (const Net& n : Nets()) rows.push_back({n, "target-q"});
+    for (const char* task : {"Hopper-v2", "Walker2d-v2", "Humanoid-v2"}) {
+      if (o_.quick && std::string(task) != "Hopper-v2") continue;
+      rows.push_back({{"sac", task}, "td3"});
+      rows.push_back({{"sac", task}, "ddpg"});
+    }
+    return rows;
+  }
 
   void Updates(const std::vector<int>& thread_counts) {
     const int batch = 256;
     out_ << fmt::format("\nUpdates (batch {}, 2 x 256 networks; GFLOP/s of the declared flops)\n", batch);
     out_ << fmt::format("  {:<12} {:<12} {:>7} {:>10} {:>9} {:>8}\n", "preset", "task", "threads",
                         "updates/s", "GFLOP/s", "of peak");
-    for (const Net& n : Nets()) {
+    for (const UpdateRow& row : UpdateRows()) {
+      const Net& n = row.net;
+      const std::string label = row.algo == "target-q" ? n.preset : row.algo;
       const vecenv::TaskSpec spec = vecenv::GetTaskSpec(n.task);
       for (int t : thread_counts) {
-        perf::UpdateProbe probe(n.preset, spec.obs_size, spec.action_size, batch, t);
+        perf::UpdateProbe probe(n.preset, spec.obs_size, spec.action_size, batch, t, row.algo);
         if (const std::string error = probe.Check(); !error.empty()) {
-          throw std::runtime_error("update " + n.preset + ": " + error);
+          throw std::runtime_error("update " + label + ": " + error);
         }
         const double rate = probe.UpdatesPerSecond(seconds_);
         const double gflops = rate * probe.FlopsPerUpdate() * 1e-9;
-        rows_.push_back({"update", n.task, n.preset, 0, t, batch,
+        rows_.push_back({"update", n.task, label, 0, t, batch,
                          {{"updates_per_s", rate},
                           {"flops_per_update", probe.FlopsPerUpdate()},
                           {"GFLOPS", gflops},
                           {"peak_frac", gflops / peak_.at(t)}}});
-        out_ << fmt::format("  {:<12} {:<12} {:>7} {:>10.1f} {:>9.1f} {:>8.2f}\n", n.preset,
+        out_ << fmt::format("  {:<12} {:<12} {:>7} {:>10.1f} {:>9.1f} {:>8.2f}\n", label,
                             n.task, t, rate, gflops, gflops / peak_.at(t));
       }
     }

@@ -79,22 +79,32 @@ struct TrainFlags {
     flags.push_back(std::move(f));
   }
 
-  void Register(CLI::App* app) {
+  // The chosen algorithm's flags are shown in --help; the others' are there (hidden), so that
+  // one given for another algorithm is refused with a message rather than as unknown.
+  void Register(CLI::App* app, const std::string& chosen) {
     app->add_option("--config", config_file, "TOML file with settings (flags given override it)")
         ->check(CLI::ExistingFile);
     const RunConfig defaults;
     for (const auto& e : EngineSettingsTable().entries()) {
       Add(app, e.desc, e.get(defaults), "Run");
     }
+    std::vector<const algo::Algorithm*> order;
+    std::string names;
     for (const auto& a : algo::Algorithms()) {
-      const auto s = a.defaults();
-      for (const auto& d : s->descs()) {
-        Add(app, d, s->Default(d.key), "Algorithm '" + a.name + "' (--algo " + a.name + ")");
-      }
+      names += (names.empty() ? "" : ", ") + a.name;
+      if (a.name == chosen) order.insert(order.begin(), &a);
+      else order.push_back(&a);
+    }
+    for (const algo::Algorithm* a : order) {
+      const auto s = a->defaults();
+      const std::string group =
+          a->name == chosen ? "Algorithm '" + a->name + "': " + a->summary : "";
+      for (const auto& d : s->descs()) Add(app, d, s->Default(d.key), group);
     }
     app->add_flag("-q,--quiet", quiet, "only errors and the final summary")->group("Run");
     app->add_flag("-v,--verbose", verbose, "also a line per evaluation and checkpoint")
         ->group("Run");
+    app->footer("Algorithms: " + names + ". `bsac train --algo NAME --help` lists NAME's settings.");
   }
 
   RunConfig Resolve() const {
@@ -140,15 +150,22 @@ int RunCli(int argc, const char* const* argv, const vecenv::MujocoVersion& mujoc
     return 1;
   }
 
-  CLI::App app{"bsac: train Bayesian Soft Actor-Critic (and SAC) on MuJoCo, on the CPU.",
+  CLI::App app{"bsac: train Bayesian Soft Actor-Critic, SAC, TD3 and DDPG on MuJoCo, on the CPU.",
                "bsac"};
   app.set_version_flag("-V,--version", [&] { return VersionText(mujoco); },
                        "Print the engine and MuJoCo versions and exit");
   app.require_subcommand(0, 1);
 
-  CLI::App* train = app.add_subcommand("train", "Train BSAC (or SAC: --bsn sac) on a task");
+  CLI::App* train = app.add_subcommand("train", "Train BSAC (SAC: --bsn sac), TD3 or DDPG (--algo) on a task");
   TrainFlags train_flags;
-  train_flags.Register(train);
+  // The algorithm named on the command line decides which settings --help shows.
+  std::string chosen = "bsac";
+  for (int i = 1; i < argc; ++i) {
+    const std::string arg = argv[i];
+    if (arg == "--algo" && i + 1 < argc) chosen = argv[i + 1];
+    if (arg.rfind("--algo=", 0) == 0) chosen = arg.substr(7);
+  }
+  train_flags.Register(train, chosen);
 
   CLI::App* resume = app.add_subcommand("resume", "Continue a run from its latest checkpoint");
   std::string resume_dir;

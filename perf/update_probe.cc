@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "algo/bsac.h"
+#include "algo/td3.h"
 #include "kernels/rng.h"
 #include "vecenv/registry.h"
 
@@ -20,6 +21,7 @@ double Now() {
 
 struct UpdateProbe::Impl {
   std::unique_ptr<algo::BsacLearner> learner;
+  std::unique_ptr<algo::Td3Learner> td3;  // variant td3 or ddpg
   algo::ReplayBatch batch;
   uint64_t index = 0;
   int batch_size = 0;
@@ -28,13 +30,21 @@ struct UpdateProbe::Impl {
 UpdateProbe::UpdateProbe(const std::string& preset, int obs_size, int action_size, int batch,
                          int threads, const std::string& variant)
     : impl_(std::make_unique<Impl>()) {
-  algo::BsacConfig config;
-  config.seed = 1;
-  config.variant = algo::ParseVariant(variant);
   impl_->batch_size = batch;
-  impl_->learner = std::make_unique<algo::BsacLearner>(
-      algo::MakeBsnPreset(preset, action_size), obs_size, std::vector<float>(action_size, 1.0f),
-      config, threads);
+  if (variant == "td3" || variant == "ddpg") {
+    algo::Td3Config config = variant == "ddpg" ? algo::DdpgDefaults() : algo::Td3Config{};
+    config.seed = 1;
+    impl_->td3 = std::make_unique<algo::Td3Learner>(algo::MakeBsnPreset(preset, action_size),
+                                                    obs_size, std::vector<float>(action_size, 1.0f),
+                                                    config, threads);
+  } else {
+    algo::BsacConfig config;
+    config.seed = 1;
+    config.variant = algo::ParseVariant(variant);
+    impl_->learner = std::make_unique<algo::BsacLearner>(
+        algo::MakeBsnPreset(preset, action_size), obs_size, std::vector<float>(action_size, 1.0f),
+        config, threads);
+  }
   algo::ReplayBuffer replay(4096, obs_size, action_size, 1);
   std::vector<float> obs(obs_size), next(obs_size), act(action_size);
   for (int i = 0; i < 4096; ++i) {
@@ -52,6 +62,13 @@ UpdateProbe::~UpdateProbe() = default;
 
 std::string UpdateProbe::Check() {
   for (int i = 0; i < 3; ++i) {
+    if (impl_->td3) {
+      const algo::Td3Stats s = impl_->td3->Update(impl_->batch, impl_->index++);
+      if (!std::isfinite(s.critic_loss) || !std::isfinite(s.actor_loss)) {
+        return "update produced a non-finite loss";
+      }
+      continue;
+    }
     const algo::UpdateStats s = impl_->learner->Update(impl_->batch, impl_->index++);
     if (!std::isfinite(s.critic_loss) || !std::isfinite(s.actor_loss) ||
         !std::isfinite(s.value_loss)) {
@@ -61,10 +78,17 @@ std::string UpdateProbe::Check() {
   return "";
 }
 
-void UpdateProbe::Update() { impl_->learner->Update(impl_->batch, impl_->index++); }
+void UpdateProbe::Update() {
+  if (impl_->td3) {
+    impl_->td3->Update(impl_->batch, impl_->index++);
+  } else {
+    impl_->learner->Update(impl_->batch, impl_->index++);
+  }
+}
 
 double UpdateProbe::FlopsPerUpdate() const {
-  return impl_->learner->UpdateFlopsPerSample() * impl_->batch_size;
+  return (impl_->td3 ? impl_->td3->UpdateFlopsPerSample() : impl_->learner->UpdateFlopsPerSample()) *
+         impl_->batch_size;
 }
 
 double UpdateProbe::UpdatesPerSecond(double seconds) {

@@ -1,4 +1,4 @@
-// Whole BSAC/SAC updates and batch-1 actions on synthetic data of a task's sizes (shared by
+// Whole BSAC/SAC (and TD3/DDPG) updates and batch-1 actions on synthetic data of a task's sizes (shared by
 // bench/update_bench.cc and `bsac bench`).
 //
 // The learner has the default networks (2 x 256) and settings; the replay holds 4096 random
@@ -14,8 +14,8 @@ namespace bsac::perf {
 
 class UpdateProbe {
  public:
-  // obs_size, action_size: the task's; preset: a BSN preset name; variant: "target-q" or
-  // "v-network".
+  // obs_size, action_size: the task's; preset: a BSN preset name; variant: BSAC's "target-q"
+  // or "v-network", or "td3" / "ddpg" (algo::Td3Learner over the preset's DAG actor).
   UpdateProbe(const std::string& preset, int obs_size, int action_size, int batch, int threads,
               const std::string& variant = "target-q");
   ~UpdateProbe();

@@ -32,10 +32,16 @@ H, O, A = 256, 11, 3
 critic = 2 * 2 * (H * (O + A) + H * H + H)
 actor = {"sac": 2 * (H * O + H * H + 2 * A * H),
          "hopper-3p": 2 * (3 * (H * O + H * H + 2 * H) + 2 * H)}
+# TD3: the critic pass (target actor, target critics, critics forward and backward) every
+# update, the actor pass (actor forward and backward, critic forward and input backward) every
+# second; DDPG: one critic, both passes every update.
+flops = {"sac": 4 * actor["sac"] + 6 * critic, "hopper-3p": 4 * actor["hopper-3p"] + 6 * critic,
+         "td3": actor["sac"] + 4 * critic + (3 * actor["sac"] + 2 * critic) / 2,
+         "ddpg": 4 * actor["sac"] + 6 * critic / 2}
 updates = [r for r in doc["results"] if r["section"] == "update"]
-assert {u["preset"] for u in updates} == {"sac", "hopper-3p"}, updates
+assert {u["preset"] for u in updates} == {"sac", "hopper-3p", "td3", "ddpg"}, updates
 for u in updates:
-    assert u["flops_per_update"] == 256 * (4 * actor[u["preset"]] + 6 * critic), u
+    assert u["flops_per_update"] == 256 * flops[u["preset"]], u
     assert math.isclose(u["GFLOPS"], u["updates_per_s"] * u["flops_per_update"] * 1e-9, rel_tol=1e-12), u
     assert math.isclose(u["peak_frac"], u["GFLOPS"] / peak[u["threads"]], rel_tol=1e-12), u
     assert u["updates_per_s"] > 0
