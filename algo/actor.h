@@ -114,6 +114,9 @@ class DagActor {
   // Row of node i's segment in node-segment arrays, and the node at evaluation position k.
   int seg_row(int node) const { return nodes_[node].seg_row; }
   int eval_position(int node) const { return nodes_[node].position; }
+  // sum over node i's actions of log(action scale): what its log-probabilities include for the
+  // scaling from tanh space to the env's action units.
+  float NodeLogScale(int node) const { return seg_log_scale_[node]; }
   // Copies a [A x B] node-segment array into joint env index order.
   void SegmentsToJoint(float* joint, const float* seg, int batch) const;
   // Multiply-adds of one forward at batch 1 (for GFLOP/s figures).

@@ -125,12 +125,18 @@ BsacLearner::BsacLearner(BsnSpec spec, int obs_size, std::vector<float> action_s
   const BsnSpec& s = actor_.spec();
   const int temperatures = config_.weighting == EntropyWeighting::kPerNode ? s.num_nodes() : 1;
   log_alpha_.assign(temperatures, static_cast<float>(std::log(config_.initial_alpha)));
+  // -|A_n| in tanh space is -|A_n| + sum log(scale) in the env's units, where log-probs live.
+  const bool squashed = config_.entropy_space == EntropySpace::kSquashed;
   if (config_.weighting == EntropyWeighting::kPerNode) {
     for (int k = 0; k < s.num_nodes(); ++k) {
-      target_entropy_.push_back(-static_cast<float>(s.node(s.order()[k]).actions.size()));
+      const int i = s.order()[k];
+      target_entropy_.push_back(-static_cast<float>(s.node(i).actions.size()) +
+                                (squashed ? actor_.NodeLogScale(i) : 0.0f));
     }
   } else {
-    target_entropy_.push_back(-static_cast<float>(s.action_size()));
+    float shift = 0;
+    for (int i = 0; squashed && i < s.num_nodes(); ++i) shift += actor_.NodeLogScale(i);
+    target_entropy_.push_back(-static_cast<float>(s.action_size()) + shift);
   }
   const auto adam = [&](double lr) {
     return kernels::AdamConfig{lr, 0.9, 0.999, 1e-8, config_.max_grad_norm};

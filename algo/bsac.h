@@ -40,6 +40,10 @@ EntropyWeighting ParseEntropyWeighting(const std::string& name);  // "mean", "su
 std::string ToString(EntropyWeighting weighting);
 
 enum class Variant { kTargetQ, kValueNetwork };
+// Where the target entropy -|A| is met: in the env's action units (log-probabilities include
+// the log-Jacobian of the action scale), or in tanh space [-1, 1] (softlearning, SB3, Spinning
+// Up). They differ only where the action scale is not 1 (Humanoid: 0.4).
+enum class EntropySpace { kEnv, kSquashed };
 Variant ParseVariant(const std::string& name);  // "target-q", "v-network"
 std::string ToString(Variant variant);
 
@@ -58,6 +62,7 @@ struct BsacConfig {
   double alpha_lr = 3e-4;
   double max_grad_norm = 0.0;      // 0: no clipping
   EntropyWeighting weighting = EntropyWeighting::kMean;
+  EntropySpace entropy_space = EntropySpace::kEnv;
   Variant variant = Variant::kTargetQ;
   double reward_scale = 1.0;       // rewards are multiplied by this in the critic target
   bool auto_alpha = true;
@@ -164,6 +169,9 @@ class BsacLearner final : public Learner {
   kernels::Adam& alpha_optimizer() { return alpha_opt_; }
   int64_t updates() const override { return updates_; }
   void set_updates(int64_t n) override { updates_ = n; }
+  // The temperatures' target entropies (one, or one per node in evaluation order), in the env's
+  // action units.
+  const std::vector<float>& target_entropy() const { return target_entropy_; }
   // Current entropy weights c_n, in evaluation order.
   std::vector<float> EntropyWeights() const;
   // Multiply-adds x 2 of one update per sample (forward and backward of every pass).

@@ -41,6 +41,11 @@ const SettingsTable<BsacConfig>& BsacSettingsTable() {
                    {"sum", EntropyWeighting::kSum},
                    {"per-node", EntropyWeighting::kPerNode}},
                   "mean (the paper: alpha/m per node), sum, or per-node temperatures")
+          .Choice("entropy_space", &C::entropy_space,
+                  {{"env", EntropySpace::kEnv}, {"squashed", EntropySpace::kSquashed}},
+                  "where the target entropy -|A| is met: env (the env's action units) or "
+                  "squashed (tanh space, as softlearning and SB3); differ where actions are not "
+                  "in [-1, 1] (Humanoid)")
           .Choice("variant", &C::variant,
                   {{"target-q", Variant::kTargetQ}, {"v-network", Variant::kValueNetwork}},
                   "target-q (SAC v2) or v-network (the paper's: V net, reward scale 2, fixed "

@@ -309,6 +309,26 @@ TEST(BsacLearner, PerNodeTemperaturesMoveIndependently) {
   for (double e : stats.entropy) EXPECT_TRUE(std::isfinite(e));
 }
 
+// The target entropy -|A| in tanh space is -|A| + sum log(scale) in the env's units (by hand:
+// Humanoid-like scales of 0.4), per node with per-node temperatures; the env space keeps -|A|.
+TEST(BsacLearner, SquashedEntropySpaceShiftsTheTargetByTheActionScale) {
+  const std::vector<float> scale = {0.4f, 0.4f, 0.4f, 0.4f, 0.4f, 0.4f};
+  BsacConfig config;
+  config.hidden = 16;
+  BsacLearner env(MakeBsnPreset("walker2d-5p", 6), 5, scale, config, 1);
+  ASSERT_EQ(env.target_entropy().size(), 1u);
+  EXPECT_FLOAT_EQ(env.target_entropy()[0], -6.0f);
+  config.entropy_space = EntropySpace::kSquashed;
+  BsacLearner sq(MakeBsnPreset("walker2d-5p", 6), 5, scale, config, 1);
+  EXPECT_NEAR(sq.target_entropy()[0], -6.0 + 6 * std::log(0.4), 1e-5);
+  config.weighting = EntropyWeighting::kPerNode;
+  BsacLearner per(MakeBsnPreset("walker2d-5p", 6), 5, scale, config, 1);
+  ASSERT_EQ(per.target_entropy().size(), 5u);
+  // Evaluation order starts with the hips node (actions 0 and 3), then one-action nodes.
+  EXPECT_NEAR(per.target_entropy()[0], -2.0 + 2 * std::log(0.4), 1e-5);
+  EXPECT_NEAR(per.target_entropy()[1], -1.0 + std::log(0.4), 1e-5);
+}
+
 // One env with two threads: a large actor splits its forward over them (ActTasks), and the
 // actions are those of one thread, bit for bit, stochastic or not.
 TEST(BsacLearner, ActOnTwoThreadsEqualsOneThread) {
