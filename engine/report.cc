@@ -384,7 +384,7 @@ std::string WriteReport(const ReportOptions& o) {
           walls.push_back(WallAt(*r, b));
         }
         if (reached < static_cast<int>(g->runs.size())) {
-          md += fmt::format("| {} | {} | incomplete: {} of {} seeds reached {} | | | | | | |{}\n",
+          md += fmt::format("| {} | {} | incomplete: {} of {} seeds reached {} | | | | | | | |{}\n",
                             g->label, g->runs.size(), reached, g->runs.size(), Steps(b),
                             ref ? " | |" : "");
           continue;
@@ -396,9 +396,11 @@ std::string WriteReport(const ReportOptions& o) {
           train += trains[i] / scores.size();
           wall += walls[i] / scores.size();
         }
-        md += fmt::format("| {} | {} | {} | {} | [{}, {}] | {} | {} | {} | {:.2f} | {:.0f} |",
-                          g->label, s.n, Num(s.mean), Num(s.se), Num(s.ci_lo), Num(s.ci_hi),
-                          Num(s.iqm), Num(auc), Num(train), wall / 3600,
+        // One seed has no spread: no standard error, no interval.
+        const std::string se = s.n > 1 ? Num(s.se) : "-";
+        const std::string ci = s.n > 1 ? "[" + Num(s.ci_lo) + ", " + Num(s.ci_hi) + "]" : "-";
+        md += fmt::format("| {} | {} | {} | {} | {} | {} | {} | {} | {:.2f} | {:.0f} |", g->label,
+                          s.n, Num(s.mean), se, ci, Num(s.iqm), Num(auc), Num(train), wall / 3600,
                           wall > 0 ? static_cast<double>(b) / wall : 0.0);
         md += ref ? fmt::format(" {} | {:+.0f} |\n", Num(ref->value), s.mean - ref->value) : "\n";
       }
