@@ -12,6 +12,7 @@ add_library(algo STATIC
   bsn_toml.cc
   critic.cc
   learner.cc
+  off_policy.cc
   registry.cc
   replay.cc
   settings.cc

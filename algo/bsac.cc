@@ -1,7 +1,5 @@
 #include "algo/bsac.h"
 
-#include <oneapi/tbb/parallel_for.h>
-#include <oneapi/tbb/task_arena.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -80,11 +78,6 @@ struct BsacLearner::Shard {
   std::vector<double> log_prob_sum;           // per evaluation position
 };
 
-struct BsacLearner::Arena {
-  explicit Arena(int threads) : arena(threads) {}
-  tbb::task_arena arena;
-};
-
 BsacLearner::BsacLearner(BsnSpec spec, int obs_size, std::vector<float> action_scale,
                          BsacConfig config, int threads, int num_envs)
     : config_(config),
@@ -92,7 +85,7 @@ BsacLearner::BsacLearner(BsnSpec spec, int obs_size, std::vector<float> action_s
              ActorConfig{config.hidden, config.log_std}),
       critic_(obs_size, actor_.action_size(), config.hidden),
       value_(obs_size, 0, config.hidden, 1),
-      arena_(std::make_unique<Arena>(std::max(1, threads))) {
+      arena_(std::make_unique<ShardArena>(std::max(1, threads))) {
   if (config_.shard_size < 0) {
     throw std::invalid_argument("shard size must be positive (or 0 for the default), got " +
                                 std::to_string(config_.shard_size));
@@ -147,10 +140,9 @@ BsacLearner::BsacLearner(BsnSpec spec, int obs_size, std::vector<float> action_s
   alpha_opt_ = kernels::Adam(temperatures, kernels::AdamConfig{config_.alpha_lr});
   settings_ = BsacSettingsTable().Make(config_);
   settings_->MarkAllGiven();
-  if (num_envs > 0) {
-    replay_ = std::make_unique<ReplayBuffer>(config_.replay_capacity, obs_size,
-                                             actor_.action_size(), num_envs);
-  }
+  InitCollection({config_.batch, config_.replay_capacity, config_.random_steps,
+                  config_.updates_per_step, config_.seed},
+                 obs_size, actor_.action_size(), num_envs);
 }
 
 BsacLearner::~BsacLearner() = default;
@@ -197,16 +189,8 @@ void BsacLearner::RunShards(int batch, const std::function<void(Shard&, int, int
       sh.value_grad.assign(value_params_.size(), 0.0f);
     }
   }
-  arena_->arena.execute([&] {
-    tbb::parallel_for(
-        tbb::blocked_range<int>(0, count, 1),
-        [&](const tbb::blocked_range<int>& r) {
-          for (int i = r.begin(); i != r.end(); ++i) {
-            fn(*shards_[i], i * shard, std::min(shard, batch - i * shard));
-          }
-        },
-        tbb::static_partitioner());
-  });
+  arena_->ForEach(count,
+                  [&](int i) { fn(*shards_[i], i * shard, std::min(shard, batch - i * shard)); });
 }
 
 // One pass over the shards' gradients, the optimiser state and the targets (Adam's StepSum)
@@ -218,27 +202,7 @@ void BsacLearner::StepOnShards(kernels::ParamArena& arena, kernels::Adam& opt,
   for (int i = 0; i < shards; ++i) grad_parts_[i] = (shards_[i].get()->*grads).data();
   opt.StepSum(arena.data(), arena.grad(), grad_parts_.data(), shards,
               target != nullptr ? target->data() : nullptr, static_cast<float>(config_.tau),
-              Runner());
-}
-
-void BsacLearner::ParallelRanges(int64_t n, const std::function<void(int64_t, int64_t)>& fn) {
-  constexpr int64_t kGrain = 32768;  // elements per range: well above a task's overhead
-  if (arena_->arena.max_concurrency() == 1 || n <= kGrain) {
-    fn(0, n);
-    return;
-  }
-  arena_->arena.execute([&] {
-    tbb::parallel_for(
-        tbb::blocked_range<int64_t>(0, n, kGrain),
-        [&](const tbb::blocked_range<int64_t>& r) { fn(r.begin(), r.end()); },
-        tbb::static_partitioner());
-  });
-}
-
-kernels::Adam::RangeRunner BsacLearner::Runner() {
-  return [this](int64_t n, const std::function<void(int64_t, int64_t)>& fn) {
-    ParallelRanges(n, fn);
-  };
+              arena_->Runner());
 }
 
 void BsacLearner::UpdateCritic(const ReplayBatch& batch, uint64_t update_index,
@@ -413,7 +377,7 @@ void BsacLearner::Act(const float* obs, int count, bool deterministic, uint64_t 
                       float* action) {
   const int a = actor_.action_size();
   if (act_ws_.batch != count) {
-    const int threads = arena_->arena.max_concurrency();
+    const int threads = arena_->threads();
     act_plan_ = actor_.PlanSplit(
         count == 1 && threads > 1 &&
                 static_cast<int64_t>(actor_params_.size()) >= SplitActWeights()
@@ -427,10 +391,7 @@ void BsacLearner::Act(const float* obs, int count, bool deterministic, uint64_t 
   if (act_plan_.tasks > 1) {
     actor_.ForwardSplit(actor_params_.data(), obs, noise, act_ws_, act_plan_,
                         [this](int tasks, const std::function<void(int)>& fn) {
-                          arena_->arena.execute([&] {
-                            tbb::parallel_for(0, tasks, [&](int t) { fn(t); },
-                                              tbb::static_partitioner());
-                          });
+                          arena_->ForEach(tasks, fn);
                         });
   } else {
     actor_.Forward(actor_params_.data(), obs, noise, act_ws_);

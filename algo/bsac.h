@@ -29,7 +29,9 @@
 #include "algo/actor.h"
 #include "algo/critic.h"
 #include "algo/learner.h"
+#include "algo/off_policy.h"
 #include "algo/replay.h"
+#include "algo/shard_arena.h"
 #include "kernels/adam.h"
 #include "kernels/param_arena.h"
 
@@ -96,7 +98,7 @@ struct UpdateNoise {
 // temperature.
 const SettingsTable<BsacConfig>& BsacSettingsTable();
 
-class BsacLearner final : public Learner {
+class BsacLearner final : public OffPolicyLearner {
  public:
   // action_scale[A]: half ranges of the task's action bounds. threads: oneTBB arena size.
   // Without num_envs the learner only updates from given batches (Update); with it, it keeps a
@@ -111,10 +113,6 @@ class BsacLearner final : public Learner {
   const Settings& settings() const override { return *settings_; }
   int obs_size() const override { return actor_.obs_size(); }
   int action_size() const override { return actor_.action_size(); }
-  void Explore(const float* obs, int count, int64_t step, float* action) override;
-  int64_t learning_starts() const override;
-  void Observe(const Transitions& t) override;
-  void Learn(int64_t steps) override;
   std::vector<MetricColumn> MetricColumns() const override;
   std::vector<double> Metrics() const override;
   void SetMetrics(const std::vector<double>& values) override;
@@ -123,7 +121,6 @@ class BsacLearner final : public Learner {
   std::vector<Identity> Identities() const override;
   std::string StructureToml() const override { return actor_.spec().ToToml(); }
   std::vector<FileAttribute> StructureAttributes() const override;
-  ReplayBuffer* replay() override { return replay_.get(); }
   const UpdateStats& last_stats() const { return last_stats_; }
 
   // One gradient update of critics, actor and temperature on `batch`; `update_index` seeds its
@@ -185,10 +182,6 @@ class BsacLearner final : public Learner {
   // null) Polyak-averaged toward the new parameters in the same pass.
   void StepOnShards(kernels::ParamArena& arena, kernels::Adam& opt,
                     std::vector<float> Shard::*grads, int shards, kernels::ParamArena* target);
-  // fn over [0, n) in fixed ranges on the arena's threads: for the elementwise passes (gradient
-  // sum, Adam, Polyak), whose results do not depend on the split.
-  void ParallelRanges(int64_t n, const std::function<void(int64_t, int64_t)>& fn);
-  kernels::Adam::RangeRunner Runner();
   // The critic step (and with kValueNetwork the value step); fills the critic part of stats.
   void UpdateCritic(const ReplayBatch& batch, uint64_t update_index, const UpdateNoise* noise,
                     const std::vector<float>& c, UpdateStats& stats);
@@ -208,16 +201,16 @@ class BsacLearner final : public Learner {
   int64_t updates_ = 0;
   std::vector<std::unique_ptr<Shard>> shards_;
   std::vector<float*> grad_parts_;  // StepOnShards' list of the shards' gradient buffers
-  struct Arena;
-  std::unique_ptr<Arena> arena_;
+  std::unique_ptr<ShardArena> arena_;
   DagActor::Workspace act_ws_;
   std::vector<float> act_noise_;
   DagActor::SplitPlan act_plan_;  // batch-1 forward over the arena's threads
   // Collection (num_envs > 0).
   std::unique_ptr<Settings> settings_;
-  std::unique_ptr<ReplayBuffer> replay_;
-  ReplayBatch batch_;
   UpdateStats last_stats_;
+  void UpdateFromReplay(const ReplayBatch& batch, uint64_t update_index) override {
+    last_stats_ = Update(batch, update_index);
+  }
 };
 
 }  // namespace bsac::algo

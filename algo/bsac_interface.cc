@@ -98,35 +98,6 @@ std::string BsacLearner::Summary() const {
          ")";
 }
 
-void BsacLearner::Explore(const float* obs, int count, int64_t step, float* action) {
-  if (step < config_.random_steps) {
-    WarmupActions(action, count, actor_.action_size(), config_.seed, step);
-  } else {
-    Act(obs, count, false, kExplorationStreamBase + static_cast<uint64_t>(step), action);
-  }
-}
-
-int64_t BsacLearner::learning_starts() const {
-  return std::max<int64_t>(config_.random_steps, config_.batch);
-}
-
-void BsacLearner::Observe(const Transitions& t) {
-  if (!replay_) throw std::logic_error("BsacLearner::Observe: made without num_envs");
-  replay_->Add(t.obs, t.action, t.reward, t.terminated, t.truncated, t.final_obs);
-}
-
-void BsacLearner::Learn(int64_t steps) {
-  if (!replay_) throw std::logic_error("BsacLearner::Learn: made without num_envs");
-  if (replay_->size() < config_.batch) return;
-  const int64_t target =
-      UpdatesDue(steps, learning_starts(), replay_->num_envs(), config_.updates_per_step);
-  while (updates_ < target) {
-    replay_->Sample(config_.batch, config_.seed, static_cast<uint64_t>(updates_), batch_);
-    last_stats_ = Update(batch_, static_cast<uint64_t>(updates_));
-    if (!Diverged().empty()) return;
-  }
-}
-
 std::vector<MetricColumn> BsacLearner::MetricColumns() const {
   std::vector<MetricColumn> cols = {
       {"critic_loss", true}, {"actor_loss", true}, {"alpha_loss", false}, {"mean_q", false}};

@@ -150,10 +150,9 @@ Td3Learner::Td3Learner(BsnSpec spec, int obs_size, std::vector<float> action_sca
   critic_opt_ = kernels::Adam(critic_params_.size(), adam(config_.critic_lr));
   settings_ = Td3SettingsTable().Make(config_);
   settings_->MarkAllGiven();
-  if (num_envs > 0) {
-    replay_ = std::make_unique<ReplayBuffer>(config_.replay_capacity, obs_size,
-                                             actor_.action_size(), num_envs);
-  }
+  InitCollection({config_.batch, config_.replay_capacity, config_.random_steps,
+                  config_.updates_per_step, config_.seed},
+                 obs_size, actor_.action_size(), num_envs);
 }
 
 Td3Learner::~Td3Learner() = default;
@@ -192,7 +191,8 @@ void Td3Learner::RunShards(int batch, const std::function<void(Shard&, int, int)
       sh.critic_grad.assign(critic_params_.size(), 0.0f);
     }
   }
-  arena_.ForEach(count, [&](int i) { fn(*shards_[i], i * shard, std::min(shard, batch - i * shard)); });
+  arena_.ForEach(count,
+                 [&](int i) { fn(*shards_[i], i * shard, std::min(shard, batch - i * shard)); });
 }
 
 void Td3Learner::Step(kernels::ParamArena& arena, kernels::Adam& opt,
@@ -318,35 +318,6 @@ void Td3Learner::Act(const float* obs, int count, bool deterministic, uint64_t s
       if (!deterministic) v = std::clamp(v + sigma * act_noise_[int64_t{e} * a + d], -1.0f, 1.0f);
       action[int64_t{e} * a + d] = v;
     }
-  }
-}
-
-void Td3Learner::Explore(const float* obs, int count, int64_t step, float* action) {
-  if (step < config_.random_steps) {
-    WarmupActions(action, count, actor_.action_size(), config_.seed, step);
-  } else {
-    Act(obs, count, false, kExplorationStreamBase + static_cast<uint64_t>(step), action);
-  }
-}
-
-int64_t Td3Learner::learning_starts() const {
-  return std::max<int64_t>(config_.random_steps, config_.batch);
-}
-
-void Td3Learner::Observe(const Transitions& t) {
-  if (!replay_) throw std::logic_error("Td3Learner::Observe: made without num_envs");
-  replay_->Add(t.obs, t.action, t.reward, t.terminated, t.truncated, t.final_obs);
-}
-
-void Td3Learner::Learn(int64_t steps) {
-  if (!replay_) throw std::logic_error("Td3Learner::Learn: made without num_envs");
-  if (replay_->size() < config_.batch) return;
-  const int64_t target =
-      UpdatesDue(steps, learning_starts(), replay_->num_envs(), config_.updates_per_step);
-  while (updates_ < target) {
-    replay_->Sample(config_.batch, config_.seed, static_cast<uint64_t>(updates_), batch_);
-    last_ = Update(batch_, static_cast<uint64_t>(updates_));
-    if (!Diverged().empty()) return;
   }
 }
 

@@ -22,6 +22,7 @@
 #include "algo/actor.h"
 #include "algo/critic.h"
 #include "algo/learner.h"
+#include "algo/off_policy.h"
 #include "algo/replay.h"
 #include "algo/shard_arena.h"
 #include "kernels/adam.h"
@@ -58,7 +59,7 @@ struct Td3Stats {
   double critic_loss = 0, actor_loss = 0, mean_q = 0;
 };
 
-class Td3Learner final : public Learner {
+class Td3Learner final : public OffPolicyLearner {
  public:
   Td3Learner(BsnSpec spec, int obs_size, std::vector<float> action_scale, Td3Config config,
              int threads, int num_envs = 0);
@@ -76,10 +77,6 @@ class Td3Learner final : public Learner {
   int action_size() const override { return actor_.action_size(); }
   void Act(const float* obs, int count, bool deterministic, uint64_t stream,
            float* action) override;
-  void Explore(const float* obs, int count, int64_t step, float* action) override;
-  int64_t learning_starts() const override;
-  void Observe(const Transitions& t) override;
-  void Learn(int64_t steps) override;
   std::vector<MetricColumn> MetricColumns() const override;
   std::vector<double> Metrics() const override;
   void SetMetrics(const std::vector<double>& values) override;
@@ -89,7 +86,6 @@ class Td3Learner final : public Learner {
   std::string StructureToml() const override { return actor_.spec().ToToml(); }
   std::vector<FileAttribute> StructureAttributes() const override;
   std::vector<Identity> Identities() const override;
-  ReplayBuffer* replay() override { return replay_.get(); }
 
   const DagActor& actor() const { return actor_; }
   const Td3Config& config() const { return config_; }
@@ -119,9 +115,10 @@ class Td3Learner final : public Learner {
   DagActor::Workspace act_ws_;
   std::vector<float> act_noise_;
   std::unique_ptr<Settings> settings_;
-  std::unique_ptr<ReplayBuffer> replay_;
-  ReplayBatch batch_;
   Td3Stats last_;
+  void UpdateFromReplay(const ReplayBatch& batch, uint64_t update_index) override {
+    last_ = Update(batch, update_index);
+  }
 };
 
 }  // namespace bsac::algo

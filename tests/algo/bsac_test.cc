@@ -55,17 +55,6 @@ std::vector<ReferenceCase> ReadReference(const std::string& path) {
   return cases;
 }
 
-// |a - b| <= 1e-5 (|b| + rms(b)) for every element; returns the worst ratio.
-double WorstRelative(const float* a, const std::vector<double>& b) {
-  double rms = 0;
-  for (double x : b) rms += x * x;
-  rms = std::sqrt(rms / b.size());
-  double worst = 0;
-  for (size_t i = 0; i < b.size(); ++i) {
-    worst = std::max(worst, std::abs(a[i] - b[i]) / (1e-5 * (std::abs(b[i]) + rms) + 1e-30));
-  }
-  return worst;
-}
 
 class TorchReference : public ::testing::TestWithParam<int> {};
 
@@ -153,16 +142,16 @@ TEST_P(TorchReference, OneUpdateMatchesPyTorch) {
   for (auto* arena : {&learner.critic_params(), &learner.actor_params(), &learner.value_params()}) {
     for (int i = 0; i < static_cast<int>(arena->views().size()); ++i) {
       const std::string& name = arena->views()[i].name;
-      EXPECT_LE(WorstRelative(arena->Grad(i), t("grad/" + name)), 1.0) << "gradient of " << name;
-      EXPECT_LE(WorstRelative(arena->Param(i), t("final/" + name)), 1.0) << "updated " << name;
+      EXPECT_LE(bsac::testing::WorstRelativeToReference(arena->Grad(i), t("grad/" + name)), 1.0) << "gradient of " << name;
+      EXPECT_LE(bsac::testing::WorstRelativeToReference(arena->Param(i), t("final/" + name)), 1.0) << "updated " << name;
     }
   }
   auto& target = v_net ? learner.value_target_params() : learner.critic_target_params();
   for (int i = 0; i < static_cast<int>(target.views().size()); ++i) {
-    EXPECT_LE(WorstRelative(target.Param(i), t("final_target/" + target.views()[i].name)), 1.0)
+    EXPECT_LE(bsac::testing::WorstRelativeToReference(target.Param(i), t("final_target/" + target.views()[i].name)), 1.0)
         << "target " << target.views()[i].name;
   }
-  EXPECT_LE(WorstRelative(learner.log_alpha().data(), t("final/log_alpha")), 1.0);
+  EXPECT_LE(bsac::testing::WorstRelativeToReference(learner.log_alpha().data(), t("final/log_alpha")), 1.0);
 }
 
 INSTANTIATE_TEST_SUITE_P(Cases, TorchReference, ::testing::Values(0, 1, 2, 3, 4, 5));

@@ -9,6 +9,7 @@
 
 #include "algo/bsn.h"
 #include "algo/registry.h"
+#include "tests/support/numeric.h"
 
 namespace bsac::algo {
 namespace {
@@ -53,17 +54,6 @@ std::vector<Case> ReadCases(const std::string& path) {
   return cases;
 }
 
-// max over elements of |a - b| / (1e-5 (|b| + rms(b))): <= 1 passes.
-double WorstRelative(const float* a, const std::vector<double>& b) {
-  double rms = 0;
-  for (double x : b) rms += x * x;
-  rms = std::sqrt(rms / b.size());
-  double worst = 0;
-  for (size_t i = 0; i < b.size(); ++i) {
-    worst = std::max(worst, std::abs(a[i] - b[i]) / (1e-5 * (std::abs(b[i]) + rms) + 1e-30));
-  }
-  return worst;
-}
 
 Td3Config ReferenceConfig(const Case& rc) {
   Td3Config c = rc.algo == "ddpg" ? DdpgDefaults() : Td3Config{};
@@ -124,7 +114,7 @@ TEST_P(Td3Reference, TwoUpdatesMatchPyTorch) {
   auto compare = [&](kernels::ParamArena& arena, const std::string& prefix) {
     for (int i = 0; i < static_cast<int>(arena.views().size()); ++i) {
       const auto& view = arena.views()[i];
-      EXPECT_LE(WorstRelative(arena.Param(i), rc[prefix + view.name]), 1.0) << prefix << view.name;
+      EXPECT_LE(bsac::testing::WorstRelativeToReference(arena.Param(i), rc[prefix + view.name]), 1.0) << prefix << view.name;
     }
   };
   compare(learner.actor_params(), "after/");

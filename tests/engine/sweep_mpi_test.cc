@@ -8,6 +8,7 @@
 #include <map>
 
 #include "io/h5_file.h"
+#include "tests/support/files.h"
 #include "tests/support/process.h"
 
 namespace bsac::engine {
@@ -16,17 +17,8 @@ namespace {
 namespace fs = std::filesystem;
 using bsac::testing::BsacBinary;
 using bsac::testing::RunProcess;
-
-std::map<std::string, std::vector<float>> Tensors(const std::string& file) {
-  const io::H5File f = io::H5File::Open(file);
-  std::map<std::string, std::vector<float>> out;
-  for (const auto& path : f.ListDatasets()) {
-    if (f.DatasetType(path) != io::DType::kFloat32) continue;
-    io::Shape shape;
-    out[path] = f.ReadAny<float>(path, &shape);
-  }
-  return out;
-}
+using bsac::testing::FloatDatasets;
+using bsac::testing::FreshDir;
 
 TEST(SweepMpi, TwoRanksShareTheGridAndEndWithTheRunsAloneCheckpoints) {
   if (!fs::exists("/usr/bin/mpirun")) GTEST_SKIP() << "mpirun not installed (openmpi-bin)";
@@ -53,9 +45,9 @@ TEST(SweepMpi, TwoRanksShareTheGridAndEndWithTheRunsAloneCheckpoints) {
                                (out / ".sweep" / (std::string(name) + ".toml")).string(), "--out",
                                alone.string(), "-q"});
     ASSERT_EQ(a.exit_code, 0) << a.err;
-    const auto mine = Tensors((alone / "checkpoints" / "checkpoint-1500.h5").string());
+    const auto mine = FloatDatasets((alone / "checkpoints" / "checkpoint-1500.h5").string());
     ASSERT_FALSE(mine.empty());
-    EXPECT_EQ(mine, Tensors((out / name / "checkpoints" / "checkpoint-1500.h5").string())) << name;
+    EXPECT_EQ(mine, FloatDatasets((out / name / "checkpoints" / "checkpoint-1500.h5").string())) << name;
   }
 }
 

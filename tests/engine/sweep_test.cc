@@ -18,6 +18,7 @@
 
 #include "engine/checkpoint_keeper.h"
 #include "io/h5_file.h"
+#include "tests/support/files.h"
 #include "tests/support/process.h"
 
 extern char** environ;
@@ -28,12 +29,8 @@ namespace {
 namespace fs = std::filesystem;
 using bsac::testing::BsacBinary;
 using bsac::testing::RunProcess;
-
-fs::path Fresh(const std::string& name) {
-  const fs::path dir = fs::path(::testing::TempDir()) / name;
-  fs::remove_all(dir);
-  return dir;
-}
+using bsac::testing::FloatDatasets;
+using bsac::testing::FreshDir;
 
 fs::path WriteGrid(const std::string& name, const std::string& text) {
   const fs::path path = fs::path(::testing::TempDir()) / name;
@@ -54,21 +51,9 @@ env = ["Hopper-v2", "Walker2d-v2"]
 seed = [0, 1]
 )";
 
-// Every float dataset of a checkpoint but the trainer state, by path.
-std::map<std::string, std::vector<float>> Tensors(const std::string& file) {
-  const io::H5File f = io::H5File::Open(file);
-  std::map<std::string, std::vector<float>> out;
-  for (const auto& path : f.ListDatasets()) {
-    if (f.DatasetType(path) != io::DType::kFloat32) continue;
-    io::Shape shape;
-    out[path] = f.ReadAny<float>(path, &shape);
-  }
-  return out;
-}
-
 TEST(Sweep, InterruptedAndContinuedEqualsEachRunAlone) {
   const fs::path grid = WriteGrid("sweep_grid.toml", kGrid);
-  const fs::path out = Fresh("sweep_out");
+  const fs::path out = FreshDir("sweep_out");
   // Start, then SIGTERM once the first checkpoints exist.
   std::vector<std::string> args = {BsacBinary(), "sweep", grid.string(), "--out", out.string(),
                                    "--jobs", "2"};
@@ -112,13 +97,13 @@ TEST(Sweep, InterruptedAndContinuedEqualsEachRunAlone) {
 
   // Each run alone, from the config the sweep wrote for it.
   for (const char* name : {"env=Hopper-v2_seed=0", "env=Walker2d-v2_seed=1"}) {
-    const fs::path alone = Fresh(std::string("sweep_alone_") + name);
+    const fs::path alone = FreshDir(std::string("sweep_alone_") + name);
     const auto r = RunProcess({BsacBinary(), "train", "--config",
                                (out / ".sweep" / (std::string(name) + ".toml")).string(), "--out",
                                alone.string(), "-q"});
     ASSERT_EQ(r.exit_code, 0) << r.err;
-    const auto a = Tensors((alone / "checkpoints" / "checkpoint-3000.h5").string());
-    const auto b = Tensors((out / name / "checkpoints" / "checkpoint-3000.h5").string());
+    const auto a = FloatDatasets((alone / "checkpoints" / "checkpoint-3000.h5").string());
+    const auto b = FloatDatasets((out / name / "checkpoints" / "checkpoint-3000.h5").string());
     ASSERT_FALSE(a.empty());
     EXPECT_EQ(a, b) << name;
   }
@@ -126,7 +111,7 @@ TEST(Sweep, InterruptedAndContinuedEqualsEachRunAlone) {
 
 TEST(Sweep, ShardsCoverTheGridOnce) {
   const fs::path grid = WriteGrid("sweep_shards.toml", kGrid);
-  const fs::path out = Fresh("sweep_shards");
+  const fs::path out = FreshDir("sweep_shards");
   std::multiset<std::string> seen;
   for (const char* shard : {"0/2", "1/2"}) {
     const auto r = RunProcess({BsacBinary(), "sweep", grid.string(), "--out", out.string(),
@@ -163,7 +148,7 @@ only = {env = ["Walker2d-v2"]}
 [[variant]]
 name = "modern"
 )");
-  const Grid g = ReadGrid(grid.string(), Fresh("sweep_variants").string());
+  const Grid g = ReadGrid(grid.string(), FreshDir("sweep_variants").string());
   ASSERT_EQ(g.runs.size(), 6u);  // 2 seeds x (1 paper + 2 modern)
   // Seed first, then the variants in file order.
   EXPECT_EQ(g.runs[0].name, "paper_env=Walker2d-v2_seed=0");
@@ -186,7 +171,7 @@ stepz = 5
 env = ["Hopper-v9", "Walker2d-v2"]
 bsn = ["hopper-3p"]
 )");
-  const fs::path out = Fresh("sweep_bad");
+  const fs::path out = FreshDir("sweep_bad");
   const auto r = RunProcess({BsacBinary(), "sweep", grid.string(), "--out", out.string()});
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("nothing was started"), std::string::npos) << r.err;

@@ -11,6 +11,7 @@
 #include "engine/policy.h"
 #include "engine/trainer.h"
 #include "io/h5_file.h"
+#include "tests/support/files.h"
 #include "tests/support/process.h"
 
 namespace bsac::engine {
@@ -19,12 +20,8 @@ namespace {
 namespace fs = std::filesystem;
 using bsac::testing::BsacBinary;
 using bsac::testing::RunProcess;
-
-fs::path Fresh(const std::string& name) {
-  const fs::path dir = fs::path(::testing::TempDir()) / name;
-  fs::remove_all(dir);
-  return dir;
-}
+using bsac::testing::FloatDatasets;
+using bsac::testing::FreshDir;
 
 std::vector<std::string> Args(const std::string& algo, const fs::path& out, const char* bsn) {
   return {BsacBinary(), "train", "--algo", algo, "--env", "Hopper-v2", "--bsn", bsn, "--hidden",
@@ -33,23 +30,12 @@ std::vector<std::string> Args(const std::string& algo, const fs::path& out, cons
           "-q"};
 }
 
-std::map<std::string, std::vector<float>> Tensors(const std::string& file) {
-  const io::H5File f = io::H5File::Open(file);
-  std::map<std::string, std::vector<float>> out;
-  for (const auto& path : f.ListDatasets()) {
-    if (f.DatasetType(path) != io::DType::kFloat32) continue;
-    io::Shape shape;
-    out[path] = f.ReadAny<float>(path, &shape);
-  }
-  return out;
-}
-
 class Td3Run : public ::testing::TestWithParam<std::pair<const char*, const char*>> {};
 
 TEST_P(Td3Run, TrainsEvaluatesAndResumesExactly) {
   const auto [algo, bsn] = GetParam();
   const std::string tag = std::string(algo) + "_" + bsn;
-  const fs::path whole = Fresh("td3run_whole_" + tag), cut = Fresh("td3run_cut_" + tag);
+  const fs::path whole = FreshDir("td3run_whole_" + tag), cut = FreshDir("td3run_cut_" + tag);
   ASSERT_EQ(RunProcess(Args(algo, whole, bsn)).exit_code, 0);
   const std::string last = (whole / "checkpoints" / "checkpoint-2000.h5").string();
   EXPECT_EQ(io::H5File::Open(last).GetString("/", "algorithm"), algo);
@@ -59,7 +45,7 @@ TEST_P(Td3Run, TrainsEvaluatesAndResumesExactly) {
   ASSERT_EQ(RunProcess(Args(algo, cut, bsn)).exit_code, 0);
   fs::remove(cut / "checkpoints" / "checkpoint-2000.h5");
   // Rebuild the replay dump of step 1000 by training a third copy to 1000 steps.
-  const fs::path half = Fresh("td3run_half_" + tag);
+  const fs::path half = FreshDir("td3run_half_" + tag);
   std::vector<std::string> h = Args(algo, half, bsn);
   h[std::find(h.begin(), h.end(), "--steps") - h.begin() + 1] = "1000";
   ASSERT_EQ(RunProcess(h).exit_code, 0);
@@ -67,7 +53,7 @@ TEST_P(Td3Run, TrainsEvaluatesAndResumesExactly) {
                 fs::copy_options::overwrite_existing);
   const auto resumed = RunProcess({BsacBinary(), "resume", cut.string()});
   ASSERT_EQ(resumed.exit_code, 0) << resumed.err;
-  EXPECT_EQ(Tensors((cut / "checkpoints" / "checkpoint-2000.h5").string()), Tensors(last));
+  EXPECT_EQ(FloatDatasets((cut / "checkpoints" / "checkpoint-2000.h5").string()), FloatDatasets(last));
 
   const auto eval = RunProcess({BsacBinary(), "eval", last, "--episodes", "2"});
   EXPECT_EQ(eval.exit_code, 0) << eval.err;

@@ -60,4 +60,15 @@ std::vector<double> CentralDifferences(const std::function<double(const std::vec
   return g;
 }
 
+double WorstRelativeToReference(const float* a, const std::vector<double>& b) {
+  double rms = 0;
+  for (double x : b) rms += x * x;
+  rms = std::sqrt(rms / static_cast<double>(b.size()));
+  double worst = 0;
+  for (size_t i = 0; i < b.size(); ++i) {
+    worst = std::max(worst, std::abs(a[i] - b[i]) / (1e-5 * (std::abs(b[i]) + rms) + 1e-30));
+  }
+  return worst;
+}
+
 }  // namespace bsac::testing

@@ -18,6 +18,9 @@ double NormalisedError(const std::vector<double>& a, const std::vector<double>& 
 double NormalisedError(const std::vector<float>& a, const std::vector<float>& b);
 // Largest |a_i - b_i| / (atol + rtol |b_i|): <= 1 means every element is within tolerance.
 double WorstRatio(const float* a, const float* b, int64_t n, double atol, double rtol);
+// Against a float64 reference (PyTorch): max over elements of |a - b| / (1e-5 (|b| + rms(b))),
+// <= 1 passes; the rms term keeps elements near zero from demanding more than float can give.
+double WorstRelativeToReference(const float* a, const std::vector<double>& b);
 // sum of |v_i|.
 double L1(const std::vector<double>& v);
 

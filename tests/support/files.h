@@ -1,0 +1,35 @@
+// Test support: fresh temporary folders and a checkpoint's float tensors by path, for tests that
+// compare runs bit for bit.
+#pragma once
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "io/h5_file.h"
+
+namespace bsac::testing {
+
+// ::testing::TempDir()/name, removed if it exists (not created).
+inline std::filesystem::path FreshDir(const std::string& name) {
+  const std::filesystem::path dir = std::filesystem::path(::testing::TempDir()) / name;
+  std::filesystem::remove_all(dir);
+  return dir;
+}
+
+// Every float32 dataset of an HDF5 file (parameters, targets, moments), by path.
+inline std::map<std::string, std::vector<float>> FloatDatasets(const std::string& file) {
+  const io::H5File f = io::H5File::Open(file);
+  std::map<std::string, std::vector<float>> out;
+  for (const auto& path : f.ListDatasets()) {
+    if (f.DatasetType(path) != io::DType::kFloat32) continue;
+    io::Shape shape;
+    out[path] = f.ReadAny<float>(path, &shape);
+  }
+  return out;
+}
+
+}  // namespace bsac::testing
