@@ -18,22 +18,9 @@ BsnSpec SpecFor(const BsacConfig& c, const LearnerContext& ctx) {
 
 const SettingsTable<BsacConfig>& BsacSettingsTable() {
   using C = BsacConfig;
-  static const SettingsTable<C> table =
-      SettingsTable<C>()
-          .Add("bsn", &C::bsn, "BSN preset (see `bsac bsn list`; sac: plain SAC) or TOML spec file")
-          .Add("updates_per_step", &C::updates_per_step, "gradient updates per env step",
-               AtLeast(0.0))
-          .Add("random_steps", &C::random_steps, "uniform-random steps before learning",
-               AtLeast<int64_t>(0))
-          .Add("hidden", &C::hidden, "hidden width of every network (multiple of 16)",
-               {[](const int& h) { return h > 0 && h % 16 == 0; }, "a positive multiple of 16"})
-          .Add("batch", &C::batch, "minibatch size", Positive<int>())
-          .Add("replay_capacity", &C::replay_capacity, "replay capacity in transitions",
-               Positive<int64_t>(), {"--replay"})
-          .Add("gamma", &C::gamma, "discount", InRange(0.0, 1.0))
-          .Add("tau", &C::tau, "target smoothing coefficient, in (0, 1]",
-               {[](const double& t) { return t > 0 && t <= 1; }, "in (0, 1]"})
-          .Add("actor_lr", &C::actor_lr, "actor learning rate", Positive<double>())
+  static const SettingsTable<C> table = [] {
+    SettingsTable<C> t;
+    AddOffPolicySettings(t, "BSN preset (see `bsac bsn list`; sac: plain SAC) or TOML spec file")
           .Add("critic_lr", &C::critic_lr, "critic (and value) learning rate", Positive<double>())
           .Add("alpha_lr", &C::alpha_lr, "temperature learning rate", Positive<double>())
           .Choice("entropy_weighting", &C::weighting,
@@ -61,12 +48,10 @@ const SettingsTable<BsacConfig>& BsacSettingsTable() {
                "samples per update shard, fixed across thread counts (0: 128, or batch/4 above "
                "512)",
                AtLeast(0))
-          .Check([](const C& c) {
-            return c.replay_capacity >= c.batch ? std::string()
-                                                : "replay_capacity must be at least batch";
-          })
           .Implies("variant", std::string("v-network"),
                    {{"reward_scale", 2.0}, {"auto_alpha", false}});
+    return t;
+  }();
   return table;
 }
 

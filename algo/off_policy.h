@@ -8,6 +8,7 @@
 
 #include "algo/learner.h"
 #include "algo/replay.h"
+#include "algo/settings.h"
 
 namespace bsac::algo {
 
@@ -18,6 +19,32 @@ struct OffPolicySchedule {
   double updates_per_step = 1.0;
   uint64_t seed = 0;
 };
+
+// The settings every off-policy config C has (fields bsn, updates_per_step, random_steps,
+// hidden, batch, replay_capacity, gamma, tau, actor_lr), as lines of its table; `bsn_help` says
+// what the actor structure means for the algorithm. The critic's learning rate and everything
+// else are the algorithm's own lines.
+template <typename C>
+SettingsTable<C>& AddOffPolicySettings(SettingsTable<C>& t, const std::string& bsn_help) {
+  return t.Add("bsn", &C::bsn, bsn_help)
+      .Add("updates_per_step", &C::updates_per_step, "gradient updates per env step",
+           AtLeast(0.0))
+      .Add("random_steps", &C::random_steps, "uniform-random steps before learning",
+           AtLeast<int64_t>(0))
+      .Add("hidden", &C::hidden, "hidden width of every network (multiple of 16)",
+           {[](const int& h) { return h > 0 && h % 16 == 0; }, "a positive multiple of 16"})
+      .Add("batch", &C::batch, "minibatch size", Positive<int>())
+      .Add("replay_capacity", &C::replay_capacity, "replay capacity in transitions",
+           Positive<int64_t>(), {"--replay"})
+      .Add("gamma", &C::gamma, "discount", InRange(0.0, 1.0))
+      .Add("tau", &C::tau, "target smoothing coefficient, in (0, 1]",
+           {[](const double& x) { return x > 0 && x <= 1; }, "in (0, 1]"})
+      .Add("actor_lr", &C::actor_lr, "actor learning rate", Positive<double>())
+      .Check([](const C& c) {
+        return c.replay_capacity >= c.batch ? std::string()
+                                            : "replay_capacity must be at least batch";
+      });
+}
 
 class OffPolicyLearner : public Learner {
  public:

@@ -54,24 +54,10 @@ int64_t Covered(const kernels::ParamArena& arena) {
 
 const SettingsTable<Td3Config>& Td3SettingsTable() {
   using C = Td3Config;
-  static const SettingsTable<C> table =
-      SettingsTable<C>()
-          .Add("bsn", &C::bsn,
-               "actor structure: sac (one node, plain TD3/DDPG) or a BSN preset or spec file "
-               "(a DAG of deterministic sub-policies)")
-          .Add("updates_per_step", &C::updates_per_step, "gradient updates per env step",
-               AtLeast(0.0))
-          .Add("random_steps", &C::random_steps, "uniform-random steps before learning",
-               AtLeast<int64_t>(0))
-          .Add("hidden", &C::hidden, "hidden width of every network (multiple of 16)",
-               {[](const int& h) { return h > 0 && h % 16 == 0; }, "a positive multiple of 16"})
-          .Add("batch", &C::batch, "minibatch size", Positive<int>())
-          .Add("replay_capacity", &C::replay_capacity, "replay capacity in transitions",
-               Positive<int64_t>(), {"--replay"})
-          .Add("gamma", &C::gamma, "discount", InRange(0.0, 1.0))
-          .Add("tau", &C::tau, "target smoothing coefficient, in (0, 1]",
-               {[](const double& t) { return t > 0 && t <= 1; }, "in (0, 1]"})
-          .Add("actor_lr", &C::actor_lr, "actor learning rate", Positive<double>())
+  static const SettingsTable<C> table = [] {
+    SettingsTable<C> t;
+    AddOffPolicySettings(t, "actor structure: sac (one node, plain TD3/DDPG) or a BSN preset or "
+                            "spec file (a DAG of deterministic sub-policies)")
           .Add("critic_lr", &C::critic_lr, "critic learning rate", Positive<double>())
           .Add("exploration_noise", &C::exploration_noise,
                "std of the Gaussian exploration noise on mu(s), in [-1, 1] action units",
@@ -86,11 +72,9 @@ const SettingsTable<Td3Config>& Td3SettingsTable() {
           .Add("shard_size", &C::shard_size,
                "samples per update shard, fixed across thread counts (0: 128, or batch/4 above "
                "512)",
-               AtLeast(0))
-          .Check([](const C& c) {
-            return c.replay_capacity >= c.batch ? std::string()
-                                                : "replay_capacity must be at least batch";
-          });
+               AtLeast(0));
+    return t;
+  }();
   return table;
 }
 
