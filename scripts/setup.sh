@@ -46,6 +46,8 @@ bsac_build() {
 
 BSAC_ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 cd "$BSAC_ROOT"
+# ccache keys on paths relative to the checkout, so that clones in other folders (CI) share it.
+export CCACHE_BASEDIR="${CCACHE_BASEDIR:-$BSAC_ROOT}"
 
 if [ "${BASH_SOURCE[0]}" = "$0" ]; then
   bsac_install_packages
