@@ -7,10 +7,16 @@
 namespace bsac::algo {
 
 std::string Learner::Diverged() const {
-  const std::vector<MetricColumn> cols = MetricColumns();
+  if (!guards_known_) {
+    const std::vector<MetricColumn> cols = MetricColumns();
+    for (size_t i = 0; i < cols.size(); ++i) {
+      if (cols[i].guard) guards_.push_back(i);
+    }
+    guards_known_ = true;
+  }
   const std::vector<double> v = Metrics();
-  for (size_t i = 0; i < cols.size() && i < v.size(); ++i) {
-    if (cols[i].guard && !std::isfinite(v[i])) return cols[i].name;
+  for (size_t i : guards_) {
+    if (i < v.size() && !std::isfinite(v[i])) return MetricColumns()[i].name;
   }
   return "";
 }

@@ -116,7 +116,9 @@ class Learner {
   // The updates due once `steps` env steps are done. Stops early when a guarded metric is not
   // finite (then Diverged() names it).
   virtual void Learn(int64_t steps) = 0;
-  // The guarded metric that is not finite after the last update ("critic_loss"), or "".
+  // The guarded metric that is not finite after the last update ("critic_loss"), or "". Called
+  // after every update: the guarded columns are looked up once (a learner's columns do not
+  // change), so that a check builds no column names.
   std::string Diverged() const;
   // The first network row whose parameters hold NaN or infinity, or "".
   std::string NonFiniteNetwork();
@@ -148,6 +150,10 @@ class Learner {
   // The transitions kept for learning (off-policy learners), dumped with checkpoints for exact
   // resume; null when the learner keeps none.
   virtual ReplayBuffer* replay() { return nullptr; }
+
+ private:
+  mutable std::vector<size_t> guards_;  // indices of the guarded metric columns
+  mutable bool guards_known_ = false;
 };
 
 // The schedule of off-policy learners: once `steps` env steps are done (E = num_envs per

@@ -357,8 +357,6 @@ std::vector<FileAttribute> Td3Learner::StructureAttributes() const {
   return BsnAttributes(actor_.spec());
 }
 
-std::vector<Learner::Identity> Td3Learner::Identities() const { return {}; }
-
 double Td3Learner::UpdateFlopsPerSample() const {
   // Critic pass: target actor fwd, target critic fwd, critic fwd + bwd; actor pass (every
   // policy_delay): actor fwd, critic fwd, critic input bwd (~1x fwd), actor bwd (2x fwd).

@@ -85,7 +85,6 @@ class Td3Learner final : public OffPolicyLearner {
   std::vector<NetworkRow> Networks() override;
   std::string StructureToml() const override { return actor_.spec().ToToml(); }
   std::vector<FileAttribute> StructureAttributes() const override;
-  std::vector<Identity> Identities() const override;
 
   const DagActor& actor() const { return actor_; }
   const Td3Config& config() const { return config_; }

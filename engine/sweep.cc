@@ -22,6 +22,7 @@
 #include <map>
 #include <optional>
 #include <ostream>
+#include <set>
 #include <sstream>
 #include <stdexcept>
 #include <thread>
@@ -219,7 +220,7 @@ Grid ReadGrid(const std::string& path, const std::string& out) {
     }
   }
   const size_t seeds = seed_axis ? seed_axis->values.size() : 1;
-  std::map<std::string, std::string> names;  // for collisions
+  std::set<std::string> names;  // for collisions
   std::map<std::string, std::vector<std::string>> problems;  // message -> runs
   for (size_t s = 0; s < seeds; ++s) {
     for (const auto& v : variants) {
@@ -285,7 +286,7 @@ Grid ReadGrid(const std::string& path, const std::string& out) {
               problem(e.what());
             }
             if (null != nullptr) std::fclose(null);
-            if (ok && !names.emplace(run.name, run.name).second) {
+            if (ok && !names.insert(run.name).second) {
               problem("two runs of the grid have the name " + run.name +
                       " (values that differ only in characters a folder name cannot keep?)");
             }
