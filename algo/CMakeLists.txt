@@ -12,9 +12,12 @@ add_library(algo STATIC
   bsn_toml.cc
   critic.cc
   learner.cc
+  mlp.cc
   off_policy.cc
+  ppo.cc
   registry.cc
   replay.cc
+  running_stats.cc
   settings.cc
   shard_arena.cc
   td3.cc

@@ -10,6 +10,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <string>
 #include <variant>
@@ -79,6 +80,7 @@ struct LearnerContext {
   // The structure a checkpoint carries (/bsn@toml), used instead of the settings' preset name or
   // spec file so that loading never depends on a file that may have moved; empty: from settings.
   std::string structure_toml;
+  int64_t total_steps = 0;               // the run's env steps (learning-rate schedules); 0: none
 };
 
 // E transitions of one env step, batch-major: obs and action [E x O], [E x A] (tanh space),
@@ -90,6 +92,23 @@ struct Transitions {
   const uint8_t* terminated = nullptr;   // no bootstrap (truncation counted in when configured)
   const uint8_t* truncated = nullptr;
   const float* final_obs = nullptr;      // [E x O]: the last observation of ended episodes
+  const float* next_obs = nullptr;       // [E x O]: what the envs return (a new episode's first
+                                         // observation where one ended)
+};
+
+// Learner state other than networks that a checkpoint carries, for exact resume and for using
+// the policy (PPO's normalisation statistics, a partly collected rollout): an array written at
+// `path` (relative to the file's root) and read back exactly. One of the three pointers is set,
+// to product(shape) elements.
+struct StateArray {
+  std::string path;                      // "obs_normalizer/mean"
+  std::vector<int64_t> shape;
+  double* f64 = nullptr;
+  float* f32 = nullptr;
+  int64_t* i64 = nullptr;
+  // Checks values read from a file (as doubles, which hold every float and counter exactly)
+  // before anything is committed: "" or what is wrong with them.
+  std::function<std::string(const std::vector<double>& values)> check;
 };
 
 class Learner {
@@ -150,6 +169,9 @@ class Learner {
   // The transitions kept for learning (off-policy learners), dumped with checkpoints for exact
   // resume; null when the learner keeps none.
   virtual ReplayBuffer* replay() { return nullptr; }
+  // The learner's other state (above); a checkpoint holds exactly these arrays besides the
+  // networks.
+  virtual std::vector<StateArray> StateArrays() { return {}; }
 
  private:
   mutable std::vector<size_t> guards_;  // indices of the guarded metric columns

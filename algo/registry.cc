@@ -6,7 +6,7 @@ namespace bsac::algo {
 namespace {
 
 std::vector<Algorithm>& Table() {
-  static std::vector<Algorithm> table = {BsacAlgorithm(), Td3Algorithm(), DdpgAlgorithm()};
+  static std::vector<Algorithm> table = {BsacAlgorithm(), Td3Algorithm(), DdpgAlgorithm(), PpoAlgorithm()};
   return table;
 }
 

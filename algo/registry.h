@@ -37,5 +37,6 @@ void RegisterAlgorithm(Algorithm algorithm);
 Algorithm BsacAlgorithm();
 Algorithm Td3Algorithm();
 Algorithm DdpgAlgorithm();
+Algorithm PpoAlgorithm();
 
 }  // namespace bsac::algo

@@ -91,10 +91,19 @@ std::vector<std::string> Texts(const CheckpointInfo& info) {
           info.mujoco_version};
 }
 
-// Every dataset a checkpoint of these rows holds, with its shape.
+// A state array without data (an acting-only learner's) is required but not read: its shape is
+// not checked (kAnyShape).
+const Shape kAnyShape = {-1};
+
+// Every dataset a checkpoint of these rows and state arrays holds, with its shape.
 std::map<std::string, Shape> ExpectedDatasets(const std::vector<algo::NetworkRow>& rows,
+                                              const std::vector<algo::StateArray>& arrays,
                                               int action_size, int64_t state_bytes) {
   std::map<std::string, Shape> out;
+  for (const auto& s : arrays) {
+    const bool read = s.f64 != nullptr || s.f32 != nullptr || s.i64 != nullptr;
+    out[s.path] = read ? Shape(s.shape.begin(), s.shape.end()) : kAnyShape;
+  }
   for (const auto& row : rows) {
     for (const auto& t : row.tensors) {
       const Shape shape(t.shape.begin(), t.shape.end());
@@ -195,6 +204,7 @@ void SaveCheckpoint(const std::string& path, algo::Learner& learner,
   }
   const std::vector<algo::NetworkRow> rows = learner.Networks();
   for (const auto& row : rows) CheckCoverage(row);
+  const std::vector<algo::StateArray> arrays = learner.StateArrays();
 
   io::AtomicWrite(path, [&](H5File& f) {
     f.SetString("/", "format", kCheckpointFormat);
@@ -248,6 +258,14 @@ void SaveCheckpoint(const std::string& path, algo::Learner& learner,
       f.Write(OptimizerGroup(row) + "/step", std::vector<int64_t>{row.optimizer->step_count()},
               {});
     }
+    for (const auto& st : arrays) {
+      const Shape shape(st.shape.begin(), st.shape.end());
+      const size_t n = static_cast<size_t>(H5File::Count(shape));
+      if (st.f64 != nullptr) f.Write(st.path, std::vector<double>(st.f64, st.f64 + n), shape);
+      else if (st.f32 != nullptr) f.Write(st.path, std::vector<float>(st.f32, st.f32 + n), shape);
+      else if (st.i64 != nullptr) f.Write(st.path, std::vector<int64_t>(st.i64, st.i64 + n), shape);
+      else throw std::logic_error("checkpoint: state array " + st.path + " has no data");
+    }
     SetAttributes(f, "", learner.Attributes());
   });
 }
@@ -295,8 +313,9 @@ void LoadCheckpoint(const std::string& path, algo::Learner& learner, CheckpointI
   }
 
   const std::vector<algo::NetworkRow> rows = learner.Networks();
+  const std::vector<algo::StateArray> arrays = learner.StateArrays();
   const auto expected =
-      ExpectedDatasets(rows, a, static_cast<int64_t>(info.trainer_state.size()));
+      ExpectedDatasets(rows, arrays, a, static_cast<int64_t>(info.trainer_state.size()));
   const std::vector<std::string> present = f.ListDatasets();
   const std::set<std::string> present_set(present.begin(), present.end());
   std::vector<std::string> unknown, missing;
@@ -354,7 +373,40 @@ void LoadCheckpoint(const std::string& path, algo::Learner& learner, CheckpointI
     }
   }
 
+  // The learner's other state, as doubles for its checks (every float and counter fits).
+  std::vector<std::vector<double>> states(arrays.size());
+  for (size_t i = 0; i < arrays.size(); ++i) {
+    const algo::StateArray& st = arrays[i];
+    if (st.f64 == nullptr && st.f32 == nullptr && st.i64 == nullptr) continue;
+    const Shape shape(st.shape.begin(), st.shape.end());
+    if (st.f64 != nullptr) {
+      states[i] = f.Read<double>(st.path, shape);
+    } else if (st.f32 != nullptr) {
+      const std::vector<float> v = f.Read<float>(st.path, shape);
+      states[i].assign(v.begin(), v.end());
+    } else {
+      const std::vector<int64_t> v = f.Read<int64_t>(st.path, shape);
+      states[i].assign(v.begin(), v.end());
+    }
+    if (st.check) {
+      if (const std::string bad = st.check(states[i]); !bad.empty()) {
+        throw std::runtime_error(path + ": /" + st.path + " " + bad + " (damaged file?)");
+      }
+    }
+  }
+
   // Commit.
+  for (size_t i = 0; i < arrays.size(); ++i) {
+    const algo::StateArray& st = arrays[i];
+    const std::vector<double>& v = states[i];
+    if (st.f64 != nullptr) std::copy(v.begin(), v.end(), st.f64);
+    if (st.f32 != nullptr) {
+      for (size_t k = 0; k < v.size(); ++k) st.f32[k] = static_cast<float>(v[k]);
+    }
+    if (st.i64 != nullptr) {
+      for (size_t k = 0; k < v.size(); ++k) st.i64[k] = static_cast<int64_t>(v[k]);
+    }
+  }
   for (size_t i = 0; i < rows.size(); ++i) {
     const algo::NetworkRow& row = rows[i];
     Loaded& l = loaded[i];

@@ -156,7 +156,7 @@ int RunCli(int argc, const char* const* argv, const vecenv::MujocoVersion& mujoc
                        "Print the engine and MuJoCo versions and exit");
   app.require_subcommand(0, 1);
 
-  CLI::App* train = app.add_subcommand("train", "Train BSAC (SAC: --bsn sac), TD3 or DDPG (--algo) on a task");
+  CLI::App* train = app.add_subcommand("train", "Train BSAC (SAC: --bsn sac), TD3, DDPG or PPO (--algo) on a task");
   TrainFlags train_flags;
   // The algorithm named on the command line decides which settings --help shows.
   std::string chosen = "bsac";

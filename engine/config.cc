@@ -19,7 +19,7 @@ const algo::SettingsTable<EngineSettings>& EngineSettingsTable() {
   static const algo::SettingsTable<C> table =
       algo::SettingsTable<C>()
           .Add("env", &C::env, "task, e.g. Hopper-v2 (see `bsac envs`)")
-          .Add("algo", &C::algo, "algorithm: bsac (BSAC; --bsn sac: SAC), td3, ddpg")
+          .Add("algo", &C::algo, "algorithm: bsac (BSAC; --bsn sac: SAC), td3, ddpg, ppo")
           .Add("steps", &C::steps, "env steps in total", Positive<int64_t>())
           .Add("seed", &C::seed, "seed of every random draw")
           .Add("out", &C::out, "run folder (created; must not hold a run)",

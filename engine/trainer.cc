@@ -119,6 +119,7 @@ Trainer::Trainer(RunConfig config, std::FILE* log, const std::string& structure_
   ctx.threads = c.ResolvedThreads();
   ctx.seed = c.seed;
   ctx.structure_toml = structure_toml;
+  ctx.total_steps = c.steps;
   s_->algorithm->check(c.learner(), ctx);
   s_->progress = std::make_unique<Progress>(log, c.verbosity, c.log_every_seconds);
 }
@@ -242,6 +243,7 @@ void Trainer::Collect() {
   t.terminated = s.terminated.data();
   t.truncated = s.pool->truncated().data();
   t.final_obs = s.pool->final_obs().data();
+  t.next_obs = s.pool->obs().data();
   s.learner->Observe(t);
   std::copy(s.pool->obs().begin(), s.pool->obs().end(), s.obs.begin());
   s.step += c.envs;
@@ -450,9 +452,11 @@ int Trainer::Resume(const std::string& run_dir, std::FILE* log, int threads_over
   t.OpenOutputs();
   s.progress->Message(fmt::format(
       "bsac: resuming {} from {} at step {} of {}{}", run_dir, *latest, s.step, config.steps,
-      exact ? " (with its replay dump: the run continues exactly)"
-            : " (without a matching replay dump: the replay starts empty, so the run will differ "
-              "from an uninterrupted one)"));
+      replay == nullptr ? " (the checkpoint holds the learner's whole state: the run continues "
+                          "exactly)"
+      : exact ? " (with its replay dump: the run continues exactly)"
+              : " (without a matching replay dump: the replay starts empty, so the run will "
+                "differ from an uninterrupted one)"));
   return t.Loop();
 }
 

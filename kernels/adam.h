@@ -46,6 +46,8 @@ class Adam {
                  float tau, const RangeRunner& run = {});
 
   const AdamConfig& config() const { return config_; }
+  // The learning rate of the next steps (schedules such as PPO's linear annealing).
+  void set_lr(double lr) { config_.lr = lr; }
   int64_t step_count() const { return step_; }
   int64_t size() const { return static_cast<int64_t>(m_.size()); }
   // The moments, for checkpoints.

@@ -1,10 +1,14 @@
 #!/usr/bin/python3
 """Loads a bsac checkpoint with h5py and numpy only and prints the policy's deterministic action.
 
-Rebuilds the DAG actor from the file alone (schema: docs/checkpoint-format.md): nodes run in the
-order of /actor's `evaluation_order`; each sees concat(obs, the joint action at its layer0's
-`input_action_indices`), applies relu(layer0), relu(layer1), head, and writes tanh(mean) to the
-action indices it owns. The action is scaled to the task's bounds: low + (a + 1) / 2 (high - low).
+Rebuilds the policy from the file alone (schema: docs/checkpoint-format.md), by the root
+attribute `algorithm`:
+- bsac, td3, ddpg: the DAG actor. Nodes run in the order of /actor's `evaluation_order`; each
+  sees concat(obs, the joint action at its layer0's `input_action_indices`), applies
+  relu(layer0), relu(layer1), head, and writes tanh(mean) to the action indices it owns. The
+  action is scaled to the task's bounds: low + (a + 1) / 2 (high - low).
+- ppo: the observation is normalised with /obs_normalizer (when enabled), the mean network
+  tanh(layer0), tanh(layer1), out gives u, and the env action is clip(middle + u, low, high).
 
 Usage: load_checkpoint.py CHECKPOINT [--obs "x0,x1,..."]   (default observation: zeros)
 Debian: apt-get install python3-h5py; run with /usr/bin/python3.
@@ -32,6 +36,20 @@ def deterministic_action(f, obs):
     return action
 
 
+def ppo_env_action(f, obs, low, high):
+    """Env action of the PPO checkpoint's policy mean for one raw observation."""
+    norm = f["obs_normalizer"]
+    x = obs.astype(np.float64)
+    if norm.attrs["enabled"]:
+        x = (x - norm["mean"][()]) / np.sqrt(norm["var"][()] + norm.attrs["epsilon"])
+        x = np.clip(x, -norm.attrs["clip"], norm.attrs["clip"])
+    actor = f["actor"]
+    h = np.tanh(actor["layer0/weight"][()].astype(np.float64) @ x + actor["layer0/bias"][()])
+    h = np.tanh(actor["layer1/weight"][()].astype(np.float64) @ h + actor["layer1/bias"][()])
+    u = actor["out/weight"][()].astype(np.float64) @ h + actor["out/bias"][()]
+    return np.clip((low + high) / 2 + u, low, high)
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("checkpoint")
@@ -45,9 +63,12 @@ def main():
             [float(v) for v in args.obs.split(",")])
         if obs.shape != (obs_size,):
             sys.exit(f"--obs has {obs.size} values; task {f['task'].attrs['id']} needs {obs_size}")
-        a = deterministic_action(f, obs)
         low, high = f["task/action_low"][()], f["task/action_high"][()]
-        print(" ".join(f"{v:.9g}" for v in low + (a + 1) / 2 * (high - low)))
+        if f.attrs.get("algorithm", "bsac") == "ppo":
+            env_action = ppo_env_action(f, obs, low, high)
+        else:
+            env_action = low + (deterministic_action(f, obs) + 1) / 2 * (high - low)
+        print(" ".join(f"{v:.9g}" for v in env_action))
 
 
 if __name__ == "__main__":

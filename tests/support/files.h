@@ -32,4 +32,32 @@ inline std::map<std::string, std::vector<float>> FloatDatasets(const std::string
   return out;
 }
 
+// Every float32, float64 and int64 dataset (as doubles, which hold them exactly), by path: the
+// networks and a learner's other state (normalisation statistics, a partial rollout).
+inline std::map<std::string, std::vector<double>> NumberDatasets(const std::string& file) {
+  const io::H5File f = io::H5File::Open(file);
+  std::map<std::string, std::vector<double>> out;
+  for (const auto& path : f.ListDatasets()) {
+    io::Shape shape;
+    switch (f.DatasetType(path)) {
+      case io::DType::kFloat32: {
+        const auto v = f.ReadAny<float>(path, &shape);
+        out[path].assign(v.begin(), v.end());
+        break;
+      }
+      case io::DType::kFloat64:
+        out[path] = f.ReadAny<double>(path, &shape);
+        break;
+      case io::DType::kInt64: {
+        const auto v = f.ReadAny<int64_t>(path, &shape);
+        out[path].assign(v.begin(), v.end());
+        break;
+      }
+      default:
+        break;
+    }
+  }
+  return out;
+}
+
 }  // namespace bsac::testing
