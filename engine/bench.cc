@@ -91,6 +91,7 @@ class Bench {
     Updates(thread_counts);
     Actor(thread_counts);
     EndToEnd();
+    PpoEndToEnd();
   }
 
   void Write(const std::string& json_path, const std::string& csv_path) const {
@@ -257,7 +258,23 @@ class Bench {
     c.Set("random_steps", batch);
     c.steps = batch + e2e_steps_;
     c.threads = threads_;
-    c.eval_every = c.steps + 1;  // no evaluation in the measured phase
+    const Trainer::Throughput tp = TrainBriefly(c);
+    const double steps_rate = tp.env_steps / tp.seconds, update_rate = tp.updates / tp.seconds;
+    rows_.push_back({"train", c.env, "hopper-3p", c.envs, threads_, static_cast<int>(batch),
+                     {{"env_steps_per_s", steps_rate},
+                      {"updates_per_s", update_rate},
+                      {"env_steps", static_cast<double>(tp.env_steps)},
+                      {"updates", static_cast<double>(tp.updates)},
+                      {"seconds", tp.seconds}}});
+    out_ << fmt::format("\nEnd-to-end training ({} with {}, 1 env, {} thread(s), {} learning steps; "
+                        "act + step + store + update)\n", c.env, "hopper-3p", threads_, tp.env_steps);
+    out_ << fmt::format("  {:.1f} env steps/s, {:.1f} updates/s\n", steps_rate, update_rate);
+  }
+
+  // The trainer's throughput over a short run in a temporary folder (no evaluation; the one
+  // checkpoint, at the last step, is outside the measured time).
+  static Trainer::Throughput TrainBriefly(RunConfig c) {
+    c.eval_every = c.steps + 1;
     c.eval_episodes = 0;
     c.save_replay = false;
     c.keep_checkpoints = 1;
@@ -272,7 +289,7 @@ class Bench {
       Trainer trainer(c, null != nullptr ? null : stderr);
       const int code = trainer.Run();
       if (code != kExitDone) {
-        throw std::runtime_error(fmt::format("the end-to-end training run stopped with exit code {}", code));
+        throw std::runtime_error(fmt::format("the training run stopped with exit code {}", code));
       }
       tp = trainer.throughput();
     } catch (...) {
@@ -282,16 +299,45 @@ class Bench {
     }
     if (null != nullptr) std::fclose(null);
     fs::remove_all(dir, ec);
-    const double steps_rate = tp.env_steps / tp.seconds, update_rate = tp.updates / tp.seconds;
-    rows_.push_back({"train", c.env, "hopper-3p", c.envs, threads_, static_cast<int>(batch),
-                     {{"env_steps_per_s", steps_rate},
-                      {"updates_per_s", update_rate},
-                      {"env_steps", static_cast<double>(tp.env_steps)},
-                      {"updates", static_cast<double>(tp.updates)},
-                      {"seconds", tp.seconds}}});
-    out_ << fmt::format("\nEnd-to-end training ({} with {}, 1 env, {} thread(s), {} learning steps; "
-                        "act + step + store + update)\n", c.env, "hopper-3p", threads_, tp.env_steps);
-    out_ << fmt::format("  {:.1f} env steps/s, {:.1f} updates/s\n", steps_rate, update_rate);
+    return tp;
+  }
+
+  // PPO end to end (rollouts and updates) against the raw MuJoCo loop of the same task on the
+  // same threads, each measured in this run.
+  void PpoEndToEnd() {
+    const std::vector<std::string> tasks =
+        o_.quick ? std::vector<std::string>{"Hopper-v2"}
+                 : std::vector<std::string>{"Hopper-v2", "Humanoid-v2"};
+    const int iterations = o_.quick ? 2 : 4;
+    out_ << fmt::format("\nPPO end to end ({} threads, {} iterations of 2048 steps: rollout + "
+                        "update) against the raw MuJoCo loop on {} threads\n",
+                        threads_, iterations, threads_);
+    out_ << fmt::format("  {:<12} {:>5} {:>12} {:>11} {:>9}\n", "task", "envs", "env steps/s",
+                        "raw/s", "ppo/raw");
+    for (const auto& task : tasks) {
+      perf::PoolProbe raw(task, 32, threads_);
+      std::string error = raw.Check();
+      if (error.empty()) raw.RunFor(seconds_);
+      const perf::PoolRates r = error.empty() ? raw.Rates(&error) : perf::PoolRates{};
+      if (!error.empty()) throw std::runtime_error("pool " + task + ": " + error);
+      for (int e : {1, 8, 32}) {
+        RunConfig c("ppo");
+        c.env = task;
+        c.envs = e;
+        c.threads = threads_;
+        c.steps = int64_t{iterations} * 2048;
+        const Trainer::Throughput tp = TrainBriefly(c);
+        const double rate = tp.env_steps / tp.seconds;
+        rows_.push_back({"ppo_train", task, "ppo", e, threads_, 0,
+                         {{"env_steps_per_s", rate},
+                          {"raw_env_steps_per_s", r.raw_steps_per_s},
+                          {"raw_ratio", rate / r.raw_steps_per_s},
+                          {"updates", static_cast<double>(tp.updates)},
+                          {"seconds", tp.seconds}}});
+        out_ << fmt::format("  {:<12} {:>5} {:>12.0f} {:>11.0f} {:>9.2f}\n", task, e, rate,
+                            r.raw_steps_per_s, rate / r.raw_steps_per_s);
+      }
+    }
   }
 
   const BenchOptions& o_;

@@ -2,7 +2,8 @@
 // cores of perf/ (the ones the Google Benchmark targets use) and the real trainer:
 //   FMA peak (1 and T threads) -> pool env steps/s against the raw MuJoCo loop -> updates/s,
 //   GFLOP/s and fraction of the FMA peak for SAC and each preset -> actor latency at batch 1 ->
-//   end-to-end training rate (Hopper-v2, hopper-3p) -> a table on `out`, and the same figures
+//   end-to-end training rate (Hopper-v2, hopper-3p) -> PPO end to end with 1, 8 and 32 envs
+//   against the raw MuJoCo loop of the same task and threads -> a table on `out`, and the same figures
 //   in a JSON and a CSV file, each labelled with the machine (CPU model, cores) and the build.
 #pragma once
 

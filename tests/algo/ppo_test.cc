@@ -123,6 +123,32 @@ TEST(PpoReference, IterationMatchesPyTorch) {
   }
 }
 
+// GAE by hand (gamma = lambda = 0.5, so that the arithmetic is exact): env 0 terminates at step
+// 1 and is truncated at step 3 (its reward there already holds gamma V(final obs), added at
+// collection); env 1 runs on and bootstraps from V(next obs) = 4.
+TEST(PpoAdvantages, MatchAHandComputedEpisode) {
+  PpoConfig c;
+  c.rollout_steps = 8;
+  c.minibatches = 2;
+  c.gamma = 0.5;
+  c.gae_lambda = 0.5;
+  PpoLearner l(1, {1.0f}, c, 2);
+  auto& ro = l.rollout();
+  // Rows t * 2 + e.
+  ro.reward = {1, 1, 2, 1, 3, 1, 4, 1};
+  ro.value = {1, 0, 0, 0, 2, 0, 1, 0};
+  ro.ended = {0, 0, 1, 0, 0, 0, 1, 0};
+  const float next_value[2] = {10, 4};  // env 0's is not used: its episode ended
+  l.ComputeAdvantages(next_value);
+  // env 0: A3 = 4 - 1 = 3; A2 = (3 + 0.5 * 1 - 2) + 0.25 * 3 = 2.25; A1 = 2 - 0 = 2 (ended);
+  //        A0 = (1 + 0.5 * 0 - 1) + 0.25 * 2 = 0.5.
+  // env 1: A3 = 1 + 0.5 * 4 = 3; A2 = 1 + 0.25 * 3 = 1.75; A1 = 1 + 0.25 * 1.75 = 1.4375;
+  //        A0 = 1 + 0.25 * 1.4375 = 1.359375.
+  const std::vector<float> advantage = {0.5f, 1.359375f, 2, 1.4375f, 2.25f, 1.75f, 3, 3};
+  EXPECT_EQ(ro.advantage, advantage);
+  for (int i = 0; i < 8; ++i) EXPECT_EQ(ro.returns[i], advantage[i] + ro.value[i]) << i;
+}
+
 // The running statistics after several batches equal the pooled mean and variance of every row
 // together with the prior (count 1e-4, mean 0, var 1), computed directly.
 TEST(RunningMeanStd, EqualsThePooledStatistics) {

@@ -23,7 +23,7 @@ rows = list(csv.DictReader(open(sys.argv[2])))
 assert doc["format"] == "bsac-bench v1" and doc["mode"] == "quick", doc["format"]
 assert doc["machine"]["cores"] >= 1 and doc["machine"]["cpu"], doc["machine"]
 sections = {r["section"] for r in doc["results"]}
-assert sections == {"fma_peak", "pool", "update", "act", "train"}, sections
+assert sections == {"fma_peak", "pool", "update", "act", "train", "ppo_train"}, sections
 peak = {r["threads"]: r["GFLOPS"] for r in doc["results"] if r["section"] == "fma_peak"}
 # Flops of one update at batch 256, counted by hand from the network sizes (H 256, Hopper O 11,
 # A 3): actor forward 2 x (H O + H H + 2 A H) per node (+ H per parent action), critics
@@ -51,6 +51,12 @@ train = [r for r in doc["results"] if r["section"] == "train"]
 assert len(train) == 1 and train[0]["env_steps"] == 30 and train[0]["updates"] == 30, train
 t = train[0]
 assert math.isclose(t["env_steps_per_s"], t["env_steps"] / t["seconds"], rel_tol=1e-12), t
+# PPO, quick: Hopper with 1, 8 and 32 envs, 2 iterations of 2048 steps, 10 x 32 minibatches each.
+ppo = [r for r in doc["results"] if r["section"] == "ppo_train"]
+assert sorted(r["envs"] for r in ppo) == [1, 8, 32] and all(r["task"] == "Hopper-v2" for r in ppo), ppo
+for r in ppo:
+    assert r["updates"] == 2 * 10 * 32, r
+    assert math.isclose(r["raw_ratio"], r["env_steps_per_s"] / r["raw_env_steps_per_s"], rel_tol=1e-12), r
 # Every JSON figure is a CSV line with the same value (6 significant digits) and the labels.
 count = 0
 for r in doc["results"]:
@@ -77,7 +83,7 @@ TEST(BsacBench, QuickRunWritesConsistentJsonAndCsv) {
                              "30", "--json", json, "--csv", csv});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   for (const char* heading : {"FMA peak", "Pool env steps/s", "Updates (batch 256", "Actor at batch 1",
-                              "End-to-end training", "hopper-3p"}) {
+                              "End-to-end training", "hopper-3p", "PPO end to end"}) {
     EXPECT_NE(r.out.find(heading), std::string::npos) << heading << " missing in:\n" << r.out;
   }
   const auto check = RunProcess({"/usr/bin/python3", "-c", kCheck, json, csv});

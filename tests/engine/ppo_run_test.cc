@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <sstream>
@@ -51,6 +52,14 @@ TEST(PpoRun, TrainsEvaluatesAndResumesExactly) {
   const auto resumed = RunProcess({BsacBinary(), "resume", cut.string()});
   ASSERT_EQ(resumed.exit_code, 0) << resumed.err;
   EXPECT_EQ(NumberDatasets((cut / "checkpoints" / "checkpoint-3000.h5").string()),
+            NumberDatasets(last));
+
+  // Two threads step the envs in parallel: the same run, bit for bit.
+  const fs::path two = FreshDir("pporun_two_threads");
+  std::vector<std::string> args = Args(two, "3000");
+  args[std::find(args.begin(), args.end(), "--threads") - args.begin() + 1] = "2";
+  ASSERT_EQ(RunProcess(args).exit_code, 0);
+  EXPECT_EQ(NumberDatasets((two / "checkpoints" / "checkpoint-3000.h5").string()),
             NumberDatasets(last));
 
   const auto eval = RunProcess({BsacBinary(), "eval", last, "--episodes", "2"});
