@@ -19,7 +19,9 @@ void ReluBackward(float* dx, const float* dy, const float* y, int64_t n) {
 }
 
 void TanhForward(float* y, const float* x, int64_t n) {
-  for (int64_t i = 0; i < n; ++i) y[i] = std::tanh(x[i]);
+  // Eigen's vectorised rational approximation (within a few float ulps); libm's scalar tanhf
+  // was a third of a PPO run.
+  Array(y, n) = ConstArray(x, n).tanh();
 }
 
 void TanhBackward(float* dx, const float* dy, const float* y, int64_t n) {

@@ -37,8 +37,23 @@ TEST(Tanh, BackwardMatchesFiniteDifferences) {
     const double h = 1e-5, xi = x[i];
     const double fd = dy[i] * (std::tanh(xi + h) - std::tanh(xi - h)) / (2 * h);
     EXPECT_NEAR(dx[i], fd, 1e-6 * (1 + std::abs(fd)));
-    EXPECT_EQ(y[i], std::tanh(x[i]));
   }
+}
+
+// The vectorised tanh against libm's in double, over a dense range, saturation and tiny values.
+TEST(Tanh, ForwardIsWithinAFewUlps) {
+  std::vector<float> x;
+  for (int i = -40000; i <= 40000; ++i) x.push_back(i * 5e-4f);
+  for (float v : {1e-30f, -1e-8f, 1e-4f, 9.5f, -12.0f, 30.0f, -88.0f}) x.push_back(v);
+  std::vector<float> y(x.size());
+  TanhForward(y.data(), x.data(), static_cast<int64_t>(x.size()));
+  double worst = 0;
+  for (size_t i = 0; i < x.size(); ++i) {
+    const double want = std::tanh(double{x[i]});
+    worst = std::max(worst, std::abs(y[i] - want) / (1e-30 + std::abs(want)));
+    EXPECT_LE(std::abs(y[i]), 1.0f);
+  }
+  EXPECT_LT(worst, 1e-6);  // float's epsilon is 1.2e-7: a few ulps
 }
 
 }  // namespace
