@@ -46,6 +46,34 @@ std::string LatestCheckpointName(const fs::path& dir) {
   return latest ? *latest : std::string("none (no checkpoint was written yet)");
 }
 
+// Replay dumps carry their step in their name (replay-<step>.h5). A dump is written before its
+// checkpoint, and the older dumps are removed only once that checkpoint is on disk: a run killed
+// at any moment keeps a dump that matches its newest checkpoint. (Folders of older versions
+// hold one "replay.h5".)
+fs::path ReplayDumpPath(const fs::path& dir, int64_t step) {
+  return dir / "checkpoints" / fmt::format("replay-{}.h5", step);
+}
+
+std::vector<fs::path> ReplayDumps(const fs::path& dir) {
+  std::vector<fs::path> out;
+  std::error_code ec;
+  for (const auto& entry : fs::directory_iterator(dir / "checkpoints", ec)) {
+    const std::string name = entry.path().filename().string();
+    if (name == "replay.h5" || (name.rfind("replay-", 0) == 0 && entry.path().extension() == ".h5")) {
+      out.push_back(entry.path());
+    }
+  }
+  return out;
+}
+
+// Removes every replay dump of the run folder but `keep`.
+void RemoveOtherDumps(const fs::path& dir, const fs::path& keep) {
+  std::error_code ec;
+  for (const fs::path& p : ReplayDumps(dir)) {
+    if (p != keep) fs::remove(p, ec);
+  }
+}
+
 std::vector<std::string> ColumnNames(const algo::Learner& learner) {
   std::vector<std::string> names;
   for (const auto& c : learner.MetricColumns()) names.push_back(c.name);
@@ -372,13 +400,13 @@ void Trainer::Checkpoint() {
   info.eval_return = s.last_eval_return;
   info.trainer_state = EncodeTrainerState(st);
   info.mujoco_version = vecenv::FormatMujocoVersion(vecenv::CurrentMujocoVersion().library);
-  // The replay dump first: a checkpoint on disk always has a dump of its step beside it (or a
-  // newer one, which resume detects and declines).
+  // The replay dump first, the older ones last (ReplayDumpPath).
   algo::ReplayBuffer* replay = s.learner->replay();
-  if (c.save_replay && replay != nullptr) {
-    SaveReplayDump((s.dir() / "checkpoints" / "replay.h5").string(), *replay);
-  }
+  const bool dump = c.save_replay && replay != nullptr;
+  const fs::path dump_path = ReplayDumpPath(s.dir(), s.step);
+  if (dump) SaveReplayDump(dump_path.string(), *replay);
   const std::string path = s.keeper->Save(*s.learner, info);
+  if (dump) RemoveOtherDumps(s.dir(), dump_path);
   s.progress->Message("checkpoint " + path, 2);
 }
 
@@ -437,16 +465,22 @@ int Trainer::Resume(const std::string& run_dir, std::FILE* log, int threads_over
   State& s = *t.s_;
   t.Build();
   t.Restore(*latest);
-  const fs::path dump = dir / "checkpoints" / "replay.h5";
   bool exact = false;
   algo::ReplayBuffer* replay = s.learner->replay();
   if (replay == nullptr) {
     exact = true;  // nothing to restore beyond the checkpoint
-  } else if (fs::exists(dump)) {
-    algo::ReplayBuffer loaded = LoadReplayDump(dump.string());
-    if (loaded.added() == s.step && loaded.capacity() == replay->capacity()) {
-      *replay = std::move(loaded);
-      exact = true;
+  } else {
+    for (const fs::path& dump : {ReplayDumpPath(dir, s.step), dir / "checkpoints" / "replay.h5"}) {
+      if (!fs::exists(dump)) continue;
+      algo::ReplayBuffer loaded = LoadReplayDump(dump.string());
+      if (loaded.added() == s.step && loaded.capacity() == replay->capacity()) {
+        *replay = std::move(loaded);
+        exact = true;
+        // Dumps of other steps (a checkpoint that was never written, or was damaged) are of no
+        // further use.
+        RemoveOtherDumps(dir, dump);
+        break;
+      }
     }
   }
   t.OpenOutputs();

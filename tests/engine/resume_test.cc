@@ -126,6 +126,32 @@ TEST(Resume, SigtermThenResumeEqualsTheUninterruptedRun) {
   EXPECT_EQ(std::memcmp(a.data(), b.data(), a.size() * sizeof(float)), 0);
 }
 
+// A run killed (SIGKILL, power loss) after writing the replay dump of step 2000 but before its
+// checkpoint: the dump of its newest checkpoint (1000) is still there, so the resumed run equals
+// the uninterrupted one, and the dump of the checkpoint that never landed is removed.
+TEST(Resume, KilledBetweenDumpAndCheckpointResumesExactly) {
+  const fs::path whole = Fresh("resume_kill_whole"), killed = Fresh("resume_kill");
+  ASSERT_EQ(RunProcess(TrainArgs(whole, 2000)).exit_code, 0);
+  EXPECT_FALSE(fs::exists(whole / "checkpoints" / "replay-1000.h5"));  // removed after 2000's
+  ASSERT_EQ(RunProcess(TrainArgs(killed, 1000)).exit_code, 0);
+  fs::copy_file(whole / "checkpoints" / "replay-2000.h5", killed / "checkpoints" / "replay-2000.h5");
+  std::string config = Read(killed / "config.toml");
+  config.replace(config.find("steps = 1000"), 12, "steps = 2000");
+  std::ofstream(killed / "config.toml") << config;
+
+  const auto r = RunProcess({BsacBinary(), "resume", killed.string()});
+  ASSERT_EQ(r.exit_code, 0) << r.err << r.out;
+  EXPECT_NE(r.out.find("continues exactly"), std::string::npos) << r.out;
+  const auto a = FinalParameters(whole), b = FinalParameters(killed);
+  ASSERT_EQ(a.size(), b.size());
+  EXPECT_EQ(std::memcmp(a.data(), b.data(), a.size() * sizeof(float)), 0);
+  std::vector<std::string> dumps;
+  for (const auto& e : fs::directory_iterator(killed / "checkpoints")) {
+    if (e.path().filename().string().rfind("replay", 0) == 0) dumps.push_back(e.path().filename());
+  }
+  EXPECT_EQ(dumps, std::vector<std::string>{"replay-2000.h5"});
+}
+
 // A machine crash can leave the newest checkpoint damaged (a writer's own death cannot: its
 // writes are atomic): resume takes the newest one that reads, and says which it skipped.
 TEST(Resume, SkipsADamagedNewestCheckpoint) {

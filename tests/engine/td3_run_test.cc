@@ -49,7 +49,7 @@ TEST_P(Td3Run, TrainsEvaluatesAndResumesExactly) {
   std::vector<std::string> h = Args(algo, half, bsn);
   h[std::find(h.begin(), h.end(), "--steps") - h.begin() + 1] = "1000";
   ASSERT_EQ(RunProcess(h).exit_code, 0);
-  fs::copy_file(half / "checkpoints" / "replay.h5", cut / "checkpoints" / "replay.h5",
+  fs::copy_file(half / "checkpoints" / "replay-1000.h5", cut / "checkpoints" / "replay-1000.h5",
                 fs::copy_options::overwrite_existing);
   const auto resumed = RunProcess({BsacBinary(), "resume", cut.string()});
   ASSERT_EQ(resumed.exit_code, 0) << resumed.err;
