@@ -234,9 +234,14 @@ void SaveCheckpoint(const std::string& path, algo::Learner& learner,
     f.SetInt("counters", "episode", info.episode);
     f.SetInt("counters", "updates", info.updates);
     f.SetDouble("counters", "eval_return", info.eval_return);
+    // Mostly each env's whole mjData buffer (megabytes, largely zeros): deflated.
+    const int64_t state_bytes = static_cast<int64_t>(info.trainer_state.size());
+    io::DatasetOptions deflated;
+    deflated.chunk_rows = std::clamp<int64_t>(state_bytes, 1, int64_t{1} << 20);
+    deflated.deflate = 1;
     f.Write("trainer/state", std::vector<uint8_t>(info.trainer_state.begin(),
                                                   info.trainer_state.end()),
-            {static_cast<int64_t>(info.trainer_state.size())});
+            {state_bytes}, deflated);
 
     for (const auto& row : rows) {
       WriteTensors(f, row.name, row.tensors, row.params);

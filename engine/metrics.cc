@@ -1,5 +1,8 @@
 #include "engine/metrics.h"
 
+#include <cerrno>
+#include <cstring>
+
 #include <fmt/format.h>
 
 #include <fstream>
@@ -40,8 +43,49 @@ void MetricsFile::Write(const MetricsRow& r) {
     line += fmt::format(",{:.6g}", i < r.learner.size() ? r.learner[i] : 0.0);
   }
   line += fmt::format(",{:.4g},{:.4g}\n", r.updates_per_second, r.env_steps_per_second);
-  std::fputs(line.c_str(), file_);
-  std::fflush(file_);
+  if (std::fputs(line.c_str(), file_) < 0 || std::fflush(file_) != 0) {
+    const int error = errno;
+    std::clearerr(file_);
+    throw WriteFailure(path_ + ": " + std::strerror(error));
+  }
+}
+
+void TruncateMetricsAfter(const std::string& path, int64_t step) {
+  std::ifstream in(path);
+  if (!in) return;
+  std::string text, line;
+  bool header = true, dropped = false;
+  while (std::getline(in, line)) {
+    bool keep = header;
+    if (!header) {
+      // kind,step,...: a row of a later step (or a torn last line) goes.
+      const size_t a = line.find(','), b = a == std::string::npos ? a : line.find(',', a + 1);
+      if (b != std::string::npos) {
+        try {
+          keep = std::stoll(line.substr(a + 1, b - a - 1)) <= step;
+        } catch (const std::exception&) {
+          keep = false;
+        }
+      }
+    }
+    header = false;
+    if (keep) text += line + "\n";
+    dropped |= !keep;
+  }
+  in.close();
+  if (!dropped) return;
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream out(tmp, std::ios::trunc);
+    out << text;
+    out.flush();
+    if (!out) {
+      std::remove(tmp.c_str());
+      throw WriteFailure(path + ": cannot rewrite it without the rows after step " +
+                         std::to_string(step));
+    }
+  }
+  std::rename(tmp.c_str(), path.c_str());
 }
 
 void ReadMetrics(const std::string& path, Curve* eval, Curve* train) {

@@ -2,11 +2,20 @@
 // as written, so that a crash loses nothing written before it.
 #pragma once
 
+#include <cstdint>
 #include <cstdio>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
 namespace bsac::engine {
+
+// A file of the run folder could not be written (disk full, file-size limit, folder not
+// writable): the trainer stops with its last checkpoint intact.
+class WriteFailure : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
 
 struct MetricsRow {
   std::string kind;            // "train" or "eval"
@@ -28,6 +37,7 @@ class MetricsFile {
   ~MetricsFile();
   MetricsFile(const MetricsFile&) = delete;
   MetricsFile& operator=(const MetricsFile&) = delete;
+  // Throws WriteFailure when the row cannot be written.
   void Write(const MetricsRow& row);
   const std::string& path() const { return path_; }
 
@@ -36,6 +46,10 @@ class MetricsFile {
   std::FILE* file_ = nullptr;
   size_t columns_ = 0;
 };
+
+// Drops the rows after env step `step` (those a resumed run writes again), atomically; a missing
+// file is left missing.
+void TruncateMetricsAfter(const std::string& path, int64_t step);
 
 // Parsed columns of a metrics.csv, for plots: rows of one kind, as (step, value).
 struct Curve {

@@ -28,6 +28,9 @@ void InstallStopSignals() {
   sigemptyset(&action.sa_mask);
   sigaction(SIGINT, &action, nullptr);
   sigaction(SIGTERM, &action, nullptr);
+  // Past a file-size limit (RLIMIT_FSIZE) a write then fails with EFBIG, which the trainer
+  // reports as for a full disk, instead of the process dying mid-write.
+  std::signal(SIGXFSZ, SIG_IGN);
 }
 
 bool StopRequested() { return g_signal.load() != 0 || g_count.load() != 0; }

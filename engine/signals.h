@@ -4,7 +4,7 @@
 
 namespace bsac::engine {
 
-// Installs the handlers (idempotent).
+// Installs the handlers (idempotent), and ignores SIGXFSZ (a file-size limit fails writes).
 void InstallStopSignals();
 // True once a stop was asked for (by a signal or RequestStop).
 bool StopRequested();

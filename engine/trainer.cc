@@ -221,6 +221,16 @@ int Trainer::Loop() {
   s.start = s.rate_time = Now();
   s.rate_steps = s.step;
   s.rate_updates = s.learner->updates();
+  try {
+    return Iterate();
+  } catch (const WriteFailure& e) {
+    return WriteFailed(e.what());
+  }
+}
+
+int Trainer::Iterate() {
+  State& s = *s_;
+  const RunConfig& c = s.config;
   while (s.step < c.steps) {
     const bool learning = s.step >= s.learner->learning_starts();
     const double iteration_start = learning ? Now() : 0.0;
@@ -404,10 +414,32 @@ void Trainer::Checkpoint() {
   algo::ReplayBuffer* replay = s.learner->replay();
   const bool dump = c.save_replay && replay != nullptr;
   const fs::path dump_path = ReplayDumpPath(s.dir(), s.step);
-  if (dump) SaveReplayDump(dump_path.string(), *replay);
-  const std::string path = s.keeper->Save(*s.learner, info);
+  std::string path;
+  try {
+    if (dump) SaveReplayDump(dump_path.string(), *replay);
+    path = s.keeper->Save(*s.learner, info);
+  } catch (const std::exception& e) {
+    throw WriteFailure(fmt::format("the checkpoint of step {}: {}", s.step, e.what()));
+  }
   if (dump) RemoveOtherDumps(s.dir(), dump_path);
   s.progress->Message("checkpoint " + path, 2);
+}
+
+int Trainer::WriteFailed(const std::string& what_in) {
+  State& s = *s_;
+  // HDF5's messages end in a dump of the failed write call; its errno text is what matters.
+  std::string what = what_in;
+  const size_t at = what.find(": time = "), msg = what.find("error message = '");
+  if (at != std::string::npos && msg != std::string::npos) {
+    const size_t end = what.find('\'', msg + 17);
+    what = what.substr(0, at) + ": " + what.substr(msg + 17, end - msg - 17);
+  }
+  s.progress->Finish();
+  s.progress->Message(fmt::format(
+      "bsac: cannot write {}. Stopped at step {}; the last checkpoint on disk, {}, is intact. "
+      "Free space (or make {} writable) and continue with: bsac resume {}",
+      what, s.step, LatestCheckpointName(s.dir()), s.config.out, s.config.out), 0);
+  return kExitWriteFailed;
 }
 
 void Trainer::Restore(const std::string& checkpoint) {
@@ -483,6 +515,9 @@ int Trainer::Resume(const std::string& run_dir, std::FILE* log, int threads_over
       }
     }
   }
+  // Rows written after the checkpoint (by a run that was killed or could not write its next
+  // checkpoint) are written again by this session.
+  TruncateMetricsAfter((dir / "metrics.csv").string(), s.step);
   t.OpenOutputs();
   s.progress->Message(fmt::format(
       "bsac: resuming {} from {} at step {} of {}{}", run_dir, *latest, s.step, config.steps,

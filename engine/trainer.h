@@ -8,7 +8,8 @@
 //   Record:   finished training episodes -> metrics.csv
 //   Evaluate and save, every eval_every steps: deterministic evaluation, metrics.csv,
 //             learning_curve.png, checkpoint (and replay dump)
-//   Stop:     on SIGINT/SIGTERM, a checkpoint and the resume command
+//   Stop:     on SIGINT/SIGTERM, a checkpoint and the resume command; when a file cannot be
+//             written (disk full), the run stops with the last checkpoint intact (exit 4)
 // Every random draw is a pure function of (seed, step or update index), so a run is
 // reproducible for a given seed and thread count, and resumable exactly from a checkpoint with
 // its replay dump.
@@ -26,6 +27,8 @@ namespace bsac::engine {
 // Exit codes of Run().
 inline constexpr int kExitDone = 0;       // finished, or stopped by a signal with a checkpoint
 inline constexpr int kExitDiverged = 3;   // NaN or infinity in a loss or the parameters
+inline constexpr int kExitWriteFailed = 4;  // a checkpoint, dump or metrics row could not be
+                                            // written (disk full, folder not writable)
 
 class Trainer {
  public:
@@ -56,6 +59,7 @@ class Trainer {
  private:
   std::unique_ptr<State> s_;
   int Loop();
+  int Iterate();             // the loop's body; throws WriteFailure
   void Build();
   void OpenOutputs();
   void Collect();
@@ -64,8 +68,9 @@ class Trainer {
   bool EvaluateAndSave();    // false: diverged (reported)
   int Stop();
   int Finish();
-  // Writes checkpoint (and replay dump) for the current state.
+  // Writes checkpoint (and replay dump) for the current state; throws WriteFailure.
   void Checkpoint();
+  int WriteFailed(const std::string& what);  // reports, returns kExitWriteFailed
   void Restore(const std::string& checkpoint);
 };
 

@@ -7,6 +7,7 @@
 
 #include <fcntl.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstring>
 #include <filesystem>
@@ -150,6 +151,111 @@ TEST(Resume, KilledBetweenDumpAndCheckpointResumesExactly) {
     if (e.path().filename().string().rfind("replay", 0) == 0) dumps.push_back(e.path().filename());
   }
   EXPECT_EQ(dumps, std::vector<std::string>{"replay-2000.h5"});
+}
+
+// SIGKILL at moments the test does not choose (updates, checkpoint writes, replay dumps, the
+// start of a resume), again and again until the run finishes: each time the newest checkpoint
+// loads, and the finished run equals the uninterrupted one bit for bit, with no temporary file
+// left and each metrics row written once. The kill moments vary from run to run; the outcome
+// must not.
+TEST(Resume, SurvivesSigkillAtAnyMoment) {
+  const auto args = [](const fs::path& out) {
+    std::vector<std::string> a = TrainArgs(out, 3000);
+    a[std::find(a.begin(), a.end(), "--eval-every") - a.begin() + 1] = "250";
+    a[std::find(a.begin(), a.end(), "--eval-episodes") - a.begin() + 1] = "1";
+    return a;
+  };
+  const fs::path whole = Fresh("resume_kill9_whole"), run = Fresh("resume_kill9");
+  ASSERT_EQ(RunProcess(args(whole)).exit_code, 0);
+  const fs::path log = fs::path(::testing::TempDir()) / "resume_kill9.log";
+  int kills = 0;
+  bool finished = false;
+  for (int attempt = 0; attempt < 40 && !finished; ++attempt) {
+    const bool started = CheckpointKeeper::Latest((run / "checkpoints").string()).has_value();
+    if (!started) fs::remove_all(run);  // killed before its first checkpoint: start afresh
+    const pid_t pid = Spawn(started ? std::vector<std::string>{BsacBinary(), "resume", run.string()}
+                                    : args(run),
+                            log);
+    // Six kills at growing delays, then the run may finish.
+    int status = 0;
+    bool exited = false;
+    const auto deadline = std::chrono::steady_clock::now() +
+                          std::chrono::milliseconds(kills < 6 ? 300 + 110 * kills : 600000);
+    while (!exited && std::chrono::steady_clock::now() < deadline) {
+      exited = waitpid(pid, &status, WNOHANG) == pid;
+      if (!exited) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    if (!exited) {
+      kill(pid, SIGKILL);
+      waitpid(pid, &status, 0);
+    }
+    if (WIFEXITED(status)) {
+      ASSERT_EQ(WEXITSTATUS(status), 0) << Read(log);
+      finished = true;
+      break;
+    }
+    ++kills;
+    if (const auto latest = CheckpointKeeper::Latest((run / "checkpoints").string())) {
+      EXPECT_NO_THROW(FinalParameters(run)) << *latest << " does not load after kill " << kills;
+    }
+  }
+  ASSERT_TRUE(finished) << Read(log);
+  EXPECT_GE(kills, 1) << "the run finished before the first kill; the test proves nothing";
+  const auto a = FinalParameters(whole), b = FinalParameters(run);
+  ASSERT_EQ(a.size(), b.size());
+  EXPECT_EQ(std::memcmp(a.data(), b.data(), a.size() * sizeof(float)), 0) << kills << " kills";
+  for (const auto& e : fs::directory_iterator(run / "checkpoints")) {
+    EXPECT_EQ(e.path().filename().string().find(".tmp-"), std::string::npos) << e.path();
+  }
+  const auto rows = [](const std::string& csv) {
+    std::vector<std::string> out;
+    std::istringstream in(csv);
+    std::string line;
+    while (std::getline(in, line)) out.push_back(line.substr(0, line.find(',', line.find(',') + 1)));
+    return out;
+  };
+  EXPECT_EQ(rows(Read(run / "metrics.csv")), rows(Read(whole / "metrics.csv")));
+}
+
+// A full disk (here a file-size limit that the replay dump of step 3000 is the first file to
+// reach) stops the run with exit 4 and a message naming the intact checkpoint; no temporary is
+// left, and once space is back `bsac resume` finishes the run as if nothing had happened.
+TEST(Resume, DiskFullStopsCleanlyAndResumesOnceSpaceIsBack) {
+  const fs::path whole = Fresh("resume_full_whole"), full = Fresh("resume_full");
+  ASSERT_EQ(RunProcess(TrainArgs(whole, 3000)).exit_code, 0);
+  const auto dump = fs::file_size(whole / "checkpoints" / "replay-3000.h5");
+  ASSERT_GT(dump, fs::file_size(whole / "checkpoints" / "checkpoint-3000.h5"))
+      << "the limit would stop a checkpoint before the dump; the test needs other sizes";
+  std::vector<std::string> args = TrainArgs(full, 3000);
+  args.insert(args.begin(), {"/usr/bin/prlimit", "--fsize=" + std::to_string(dump - 1)});
+  const auto r = RunProcess(args);
+  EXPECT_EQ(r.exit_code, 4) << r.err << r.out;
+  EXPECT_NE(r.out.find("cannot write the checkpoint of step 3000"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("File too large"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("checkpoint-2000.h5, is intact"), std::string::npos) << r.out;
+  std::vector<std::string> names;
+  for (const auto& e : fs::directory_iterator(full / "checkpoints")) {
+    names.push_back(e.path().filename());
+  }
+  std::sort(names.begin(), names.end());
+  EXPECT_EQ(names, (std::vector<std::string>{"best.h5", "checkpoint-1000.h5", "checkpoint-2000.h5",
+                                              "replay-2000.h5"}));
+
+  const auto resumed = RunProcess({BsacBinary(), "resume", full.string()});
+  ASSERT_EQ(resumed.exit_code, 0) << resumed.err << resumed.out;
+  EXPECT_NE(resumed.out.find("continues exactly"), std::string::npos) << resumed.out;
+  const auto a = FinalParameters(whole), b = FinalParameters(full);
+  ASSERT_EQ(a.size(), b.size());
+  EXPECT_EQ(std::memcmp(a.data(), b.data(), a.size() * sizeof(float)), 0);
+  // The rows between the checkpoint and the failure were dropped and written again, once.
+  const auto steps = [](const std::string& csv) {
+    std::vector<std::string> out;
+    std::istringstream in(csv);
+    std::string line;
+    while (std::getline(in, line)) out.push_back(line.substr(0, line.find(',', line.find(',') + 1)));
+    return out;
+  };
+  EXPECT_EQ(steps(Read(full / "metrics.csv")), steps(Read(whole / "metrics.csv")));
 }
 
 // A machine crash can leave the newest checkpoint damaged (a writer's own death cannot: its
