@@ -29,6 +29,7 @@
 #include "kernels/aligned.h"
 #include "kernels/dense.h"
 #include "kernels/fma_peak.h"
+#include "kernels/isa.h"
 #include "kernels/gemm.h"
 #include "kernels/tanh_gaussian.h"
 
@@ -611,6 +612,7 @@ int main(int argc, char** argv) {
   benchmark::AddCustomContext("fma_peak_gflops", std::to_string(g_peak_gflops));
   benchmark::AddCustomContext("fma_peak_vector", FmaVectorName());
   benchmark::AddCustomContext("blas_core", BlasCoreName());
+  benchmark::AddCustomContext("isa", bsac::kernels::IsaDescription());
   RegisterAll();
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;

@@ -15,6 +15,7 @@
 
 #include "perf/update_probe.h"
 #include "kernels/fma_peak.h"
+#include "kernels/isa.h"
 #include "kernels/gemm.h"
 
 namespace bsac::perf {
@@ -114,6 +115,7 @@ int main(int argc, char** argv) {
   benchmark::AddCustomContext("fma_peak_gflops_1_thread", std::to_string(bsac::perf::g_peak[1]));
   benchmark::AddCustomContext("fma_peak_gflops_2_threads", std::to_string(bsac::perf::g_peak[2]));
   benchmark::AddCustomContext("blas_core", bsac::kernels::BlasCoreName());
+  benchmark::AddCustomContext("isa", bsac::kernels::IsaDescription());
   bsac::perf::RegisterAll();
   benchmark::RunSpecifiedBenchmarks();
   benchmark::Shutdown();

@@ -19,10 +19,12 @@ bsac_require(Eigen3_FOUND "Eigen 3.4" "libeigen3-dev")
 # products in 40000 concurrent calls; the pthread build: none).
 # Linked by full path, so the build's RUNPATH picks this library over whatever the system-wide
 # libopenblas.so.0 alternative points to.
+# (A binary that meets the serial build anyway, copied to another machine, refuses to start:
+# kernels/isa.cc checks openblas_get_parallel().)
 find_path(BSAC_OPENBLAS_PTHREAD_INCLUDE cblas.h
-          PATHS /usr/include/x86_64-linux-gnu/openblas-pthread NO_DEFAULT_PATH)
+          PATHS /usr/include/${CMAKE_LIBRARY_ARCHITECTURE}/openblas-pthread NO_DEFAULT_PATH)
 find_library(BSAC_OPENBLAS_PTHREAD_LIBRARY openblas
-             PATHS /usr/lib/x86_64-linux-gnu/openblas-pthread NO_DEFAULT_PATH)
+             PATHS /usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}/openblas-pthread NO_DEFAULT_PATH)
 if(BSAC_OPENBLAS_PTHREAD_INCLUDE AND BSAC_OPENBLAS_PTHREAD_LIBRARY)
   set(BSAC_OPENBLAS_FOUND TRUE)
   add_library(bsac_openblas INTERFACE)
@@ -41,6 +43,15 @@ if(BSAC_XSMM_INCLUDE AND BSAC_XSMM_LIBRARY)
   target_link_libraries(bsac_xsmm INTERFACE ${BSAC_XSMM_LIBRARY} ${CMAKE_DL_LIBS} Threads::Threads)
 endif()
 bsac_require(BSAC_XSMM_FOUND "LIBXSMM" "libxsmm-dev")
+# kernels/gemm.cc relies on 1.17's kernel interface (libxsmm_smmdispatch with these flags).
+file(STRINGS ${BSAC_XSMM_INCLUDE}/libxsmm_version.h BSAC_XSMM_VERSION_LINES
+     REGEX "#define LIBXSMM_CONFIG_VERSION_(MAJOR|MINOR) ")
+string(REGEX REPLACE ".*MAJOR +([0-9]+).*" "\\1" BSAC_XSMM_MAJOR "${BSAC_XSMM_VERSION_LINES}")
+string(REGEX REPLACE ".*MINOR +([0-9]+).*" "\\1" BSAC_XSMM_MINOR "${BSAC_XSMM_VERSION_LINES}")
+if(NOT "${BSAC_XSMM_MAJOR}.${BSAC_XSMM_MINOR}" STREQUAL "1.17")
+  message(FATAL_ERROR "LIBXSMM ${BSAC_XSMM_MAJOR}.${BSAC_XSMM_MINOR} found; the kernels are "
+                      "written for 1.17 (Debian 12's libxsmm-dev).")
+endif()
 find_package(TBB 2021 QUIET)
 bsac_require(TBB_FOUND "oneTBB 2021" "libtbb-dev")
 find_package(HDF5 1.10 QUIET COMPONENTS C)

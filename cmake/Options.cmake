@@ -1,5 +1,5 @@
 # Build options of the BSAC engine and the compile flags of our own targets.
-option(BSAC_NATIVE "Compile our targets for this machine's SIMD (-march=native)" ON)
+option(BSAC_NATIVE "Compile our targets other than the kernels' per-ISA copies for this machine (-march=native); the default binary runs on any x86-64" OFF)
 option(BSAC_WERROR "Treat compiler warnings in our targets as errors (CI turns this on)" OFF)
 option(BSAC_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(BSAC_TSAN "Build with ThreadSanitizer (exclusive with BSAC_SANITIZE)" OFF)
@@ -21,14 +21,16 @@ if(BSAC_CCACHE)
   set(CMAKE_CXX_COMPILER_LAUNCHER ${BSAC_CCACHE})
 endif()
 
-# bsac_target_options(<target>): warnings, SIMD and sanitizer flags for a target of ours.
+# bsac_target_options(<target> [NO_NATIVE]): warnings, SIMD and sanitizer flags for a target
+# of ours (NO_NATIVE: the kernels' per-ISA copies, which bring their own -march).
 function(bsac_target_options target)
+  cmake_parse_arguments(ARG "NO_NATIVE" "" "" ${ARGN})
   # -fno-math-errno lets sqrt vectorise (Adam); results stay IEEE-exact, unlike -ffast-math.
   target_compile_options(${target} PRIVATE -Wall -Wextra -fno-math-errno)
   if(BSAC_WERROR)
     target_compile_options(${target} PRIVATE -Werror)
   endif()
-  if(BSAC_NATIVE)
+  if(BSAC_NATIVE AND NOT ARG_NO_NATIVE)
     target_compile_options(${target} PRIVATE -march=native)
   endif()
 endfunction()

@@ -19,6 +19,7 @@
 #include "engine/version.h"
 #include "kernels/fma_peak.h"
 #include "kernels/gemm.h"
+#include "kernels/isa.h"
 #include "vecenv/mujoco_version.h"
 #include "vecenv/registry.h"
 
@@ -63,15 +64,17 @@ ordered_json Build() {
   return {{"engine", kEngineVersion},
           {"build_type", kBuildType},
           {"compiler", kCompiler},
+          {"isa", kernels::IsaName(kernels::ActiveIsa())},
           {"fma", kernels::FmaVectorName()},
           {"blas_core", kernels::BlasCoreName()},
           {"mujoco", vecenv::FormatMujocoVersion(vecenv::CurrentMujocoVersion().library)}};
 }
 
 std::string BuildLabel(const ordered_json& b) {
-  return fmt::format("bsac {} {} {}, {} FMA, OpenBLAS {} kernels, MuJoCo {}",
+  return fmt::format("bsac {} {} {}, {} kernels ({} FMA), OpenBLAS {} kernels, MuJoCo {}",
                      b["engine"].get<std::string>(), b["build_type"].get<std::string>(),
-                     b["compiler"].get<std::string>(), b["fma"].get<std::string>(),
+                     b["compiler"].get<std::string>(), b["isa"].get<std::string>(),
+                     b["fma"].get<std::string>(),
                      b["blas_core"].get<std::string>(), b["mujoco"].get<std::string>());
 }
 

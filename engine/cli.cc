@@ -20,14 +20,16 @@
 #include "engine/sweep.h"
 #include "engine/trainer.h"
 #include "engine/version.h"
+#include "kernels/isa.h"
 #include "vecenv/registry.h"
 
 namespace bsac::engine {
 namespace {
 
 std::string VersionText(const vecenv::MujocoVersion& mujoco) {
-  return fmt::format("bsac {} ({} build, {})\nMuJoCo {}\n", kEngineVersion, kBuildType,
-                     kCompiler, vecenv::FormatMujocoVersion(mujoco.library));
+  return fmt::format("bsac {} ({} build, {})\nMuJoCo {}\nkernels: {}\n", kEngineVersion,
+                     kBuildType, kCompiler, vecenv::FormatMujocoVersion(mujoco.library),
+                     kernels::IsaDescription());
 }
 
 std::string ReadText(const std::string& path) {
@@ -149,8 +151,14 @@ int RunCli(int argc, const char* const* argv, const vecenv::MujocoVersion& mujoc
     err << "bsac: " << e.what() << "\n";
     return 1;
   }
+  try {
+    kernels::ActiveIsa();  // BSAC_ISA naming a set this CPU lacks is refused before anything runs
+  } catch (const std::exception& e) {
+    err << "bsac: " << e.what() << "\n";
+    return 2;
+  }
 
-  CLI::App app{"bsac: train Bayesian Soft Actor-Critic, SAC, TD3 and DDPG on MuJoCo, on the CPU.",
+  CLI::App app{"bsac: train Bayesian Soft Actor-Critic, SAC, TD3, DDPG and PPO on MuJoCo, on the CPU.",
                "bsac"};
   app.set_version_flag("-V,--version", [&] { return VersionText(mujoco); },
                        "Print the engine and MuJoCo versions and exit");

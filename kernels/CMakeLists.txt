@@ -2,24 +2,52 @@
 # Data flow: ParamArena (values, grads) -> Dense/StateProjection/activations/TanhGaussian
 #            forward -> losses -> backward (grads +=) -> Adam.Step -> PolyakUpdate.
 # Depends on Eigen (element-wise work, the interface), LIBXSMM (products of shard-sized batches),
-# OpenBLAS's SGEMM (the other products; the pthread build held to one thread) and, with AVX-512
-# or AVX2, glibc's vector math library libmvec (the tanh-Gaussian head's exp, expm1 and log).
-add_library(kernels STATIC
-  activation.cc
-  adam.cc
-  dense.cc
-  fma_peak.cc
-  gemm.cc
-  loss.cc
-  param_arena.cc
-  rng.cc
-  tanh_gaussian.cc
-)
-target_include_directories(kernels PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(kernels PUBLIC Eigen3::Eigen PRIVATE bsac_xsmm bsac_openblas)
-if(BSAC_NATIVE)
-  target_link_libraries(kernels PRIVATE mvec)
-endif()
-# Lets a test forbid Eigen heap allocation (Eigen::internal::set_is_malloc_allowed(false)).
-target_compile_definitions(kernels PUBLIC EIGEN_RUNTIME_NO_MALLOC)
-bsac_target_options(kernels)
+# OpenBLAS's SGEMM (the other products; the pthread build held to one thread) and glibc's vector
+# math library libmvec (the tanh-Gaussian head's exp, expm1 and log on AVX2 and AVX-512).
+#
+# One binary for every x86-64 machine (kernels/isa.h): the sources of BSAC_KERNEL_ISA_SOURCES
+# (below) are compiled once per instruction set with its flags, and with their namespace renamed
+# (kernels=kernels_<isa>) so that the copies do not collide; isa.cc forwards the public
+# functions to the copy chosen at start-up.
+# bsac_kernels_library(<name> ISAS <isa>... [CHECKED]): the kernels with copies for the given
+# instruction sets (all three, or generic alone); CHECKED keeps assertions on (-UNDEBUG).
+function(bsac_kernels_library name)
+  cmake_parse_arguments(ARG "CHECKED" "" "ISAS" ${ARGN})
+  set(dir ${PROJECT_SOURCE_DIR}/kernels)
+  set(BSAC_KERNEL_ISA_SOURCES activation.cc dense.cc fma_peak.cc gemm.cc isa_table.cc loss.cc
+      tanh_gaussian.cc)
+  set(BSAC_ISA_FLAGS_generic "")
+  set(BSAC_ISA_FLAGS_avx2 -march=x86-64-v3 -mtune=znver3)
+  set(BSAC_ISA_FLAGS_avx512 -march=x86-64-v4)
+  set(objects "")
+  foreach(isa ${ARG_ISAS})
+    set(copy ${name}_${isa})
+    list(TRANSFORM BSAC_KERNEL_ISA_SOURCES PREPEND ${dir}/ OUTPUT_VARIABLE sources)
+    add_library(${copy} OBJECT ${sources})
+    target_include_directories(${copy} PRIVATE ${PROJECT_SOURCE_DIR})
+    target_link_libraries(${copy} PRIVATE Eigen3::Eigen bsac_xsmm bsac_openblas)
+    target_compile_definitions(${copy} PRIVATE kernels=kernels_${isa} BSAC_ISA_NAME="${isa}"
+                               EIGEN_RUNTIME_NO_MALLOC)
+    bsac_target_options(${copy} NO_NATIVE)
+    target_compile_options(${copy} PRIVATE ${BSAC_ISA_FLAGS_${isa}})
+    if(ARG_CHECKED)
+      target_compile_options(${copy} PRIVATE -UNDEBUG)
+    endif()
+    list(APPEND objects $<TARGET_OBJECTS:${copy}>)
+  endforeach()
+  add_library(${name} STATIC ${dir}/adam.cc ${dir}/isa.cc ${dir}/param_arena.cc ${dir}/rng.cc
+              ${objects})
+  target_include_directories(${name} PUBLIC ${PROJECT_SOURCE_DIR})
+  target_link_libraries(${name} PUBLIC Eigen3::Eigen PRIVATE bsac_xsmm bsac_openblas mvec)
+  # Lets a test forbid Eigen heap allocation (Eigen::internal::set_is_malloc_allowed(false)).
+  target_compile_definitions(${name} PUBLIC EIGEN_RUNTIME_NO_MALLOC)
+  if(NOT "avx2" IN_LIST ARG_ISAS)
+    target_compile_definitions(${name} PRIVATE BSAC_KERNELS_GENERIC_ONLY)
+  endif()
+  if(ARG_CHECKED)
+    target_compile_options(${name} PUBLIC -UNDEBUG)
+  endif()
+  bsac_target_options(${name})
+endfunction()
+
+bsac_kernels_library(kernels ISAS generic avx2 avx512)

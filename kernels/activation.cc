@@ -18,11 +18,15 @@ void ReluBackward(float* dx, const float* dy, const float* y, int64_t n) {
   for (int64_t i = 0; i < n; ++i) dx[i] = y[i] > 0.0f ? dy[i] : 0.0f;
 }
 
+// GCC 12 warns falsely inside its own AVX-512 min/max intrinsics, which Eigen's tanh clamps with.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
 void TanhForward(float* y, const float* x, int64_t n) {
   // Eigen's vectorised rational approximation (within a few float ulps); libm's scalar tanhf
   // was a third of a PPO run.
   Array(y, n) = ConstArray(x, n).tanh();
 }
+#pragma GCC diagnostic pop
 
 void TanhBackward(float* dx, const float* dy, const float* y, int64_t n) {
   Array(dx, n) = ConstArray(dy, n) * (1.0f - ConstArray(y, n).square());

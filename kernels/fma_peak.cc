@@ -5,8 +5,6 @@
 
 #include <algorithm>
 #include <cstdint>
-#include <thread>
-#include <vector>
 
 namespace bsac::kernels {
 namespace {
@@ -30,7 +28,7 @@ inline float HorizontalSum(Vec v) {
 constexpr const char* kVectorNameValue = "AVX-512";
 // Two FMA pipes x 4-cycle latency need 8 chains; 16 leaves slack and fits the 32 registers.
 constexpr int kAccumulators = 16;
-#else
+#elif defined(__AVX2__) && defined(__FMA__)
 using Vec = __m256;
 constexpr int kLanes = 8;
 inline Vec Broadcast(float v) { return _mm256_set1_ps(v); }
@@ -46,6 +44,21 @@ inline float HorizontalSum(Vec v) {
 constexpr const char* kVectorNameValue = "AVX2";
 // 16 registers only: 16 chains plus the two operands spill to the stack and measure far below
 // the peak. 12 chains cover 2 pipes x 5-cycle latency.
+constexpr int kAccumulators = 12;
+#else
+// The portable build's floor (SSE2): a multiply and an add per lane, counted as the 2 flops of
+// an FMA.
+using Vec = __m128;
+constexpr int kLanes = 4;
+inline Vec Broadcast(float v) { return _mm_set1_ps(v); }
+inline Vec Fma(Vec a, Vec b, Vec c) { return _mm_add_ps(_mm_mul_ps(a, b), c); }
+inline Vec Add(Vec a, Vec b) { return _mm_add_ps(a, b); }
+inline float HorizontalSum(Vec v) {
+  alignas(16) float lanes[4];
+  _mm_store_ps(lanes, v);
+  return lanes[0] + lanes[1] + lanes[2] + lanes[3];
+}
+constexpr const char* kVectorNameValue = "SSE2 (no FMA)";
 constexpr int kAccumulators = 12;
 #endif
 constexpr double kFlopsPerFmaIteration = 2.0 * kLanes * kAccumulators;
@@ -92,17 +105,6 @@ double MeasureFmaPeakGflopsImpl() {
 }  // namespace
 
 double MeasureFmaPeakGflops() { return MeasureFmaPeakGflopsImpl(); }
-
-double MeasureFmaPeakGflops(int threads) {
-  if (threads <= 1) return MeasureFmaPeakGflops();
-  std::vector<double> each(threads);
-  std::vector<std::thread> pool;
-  for (int t = 0; t < threads; ++t) pool.emplace_back([&each, t] { each[t] = MeasureFmaPeakGflops(); });
-  for (auto& th : pool) th.join();
-  double sum = 0;
-  for (double v : each) sum += v;
-  return sum;
-}
 
 const char* FmaVectorName() { return kVectorNameValue; }
 void FmaChains(int64_t iterations) { FmaChainsImpl(iterations); }

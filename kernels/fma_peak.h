@@ -1,5 +1,5 @@
 // The core's FMA peak: a register-only loop of independent fused multiply-adds at full vector
-// width (AVX-512 where compiled for it, else AVX2). It is the physical ceiling that benchmarks
+// width of the instruction set in use (kernels/isa.h: AVX-512, AVX2, or SSE2 without FMA). It is the physical ceiling that benchmarks
 // report their GFLOP/s against (peak_frac), measured in the same run.
 #pragma once
 
@@ -11,7 +11,7 @@ namespace bsac::kernels {
 double MeasureFmaPeakGflops();
 // The same with `threads` threads at once, summed (the ceiling of a multi-threaded update).
 double MeasureFmaPeakGflops(int threads);
-// "AVX-512" or "AVX2".
+// "AVX-512", "AVX2" or "SSE2 (no FMA)".
 const char* FmaVectorName();
 // The loop itself, `iterations` times (for timing it in a benchmark harness), and its flops.
 void FmaChains(int64_t iterations);

@@ -454,6 +454,14 @@ bool BatchOneRowsAreIndependent() {
 #endif
 }
 
-const char* BlasCoreName() { return openblas_get_corename(); }
+int BatchOneZeroGranule() {
+#if defined(__AVX512F__)
+  return 16;
+#elif defined(BSAC_AVX2_GEMV)
+  return 32;
+#else
+  return 0;
+#endif
+}
 
 }  // namespace bsac::kernels

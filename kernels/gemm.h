@@ -7,9 +7,11 @@
 
 #include <cstdint>
 
+#include "kernels/types.h"
+
 namespace bsac::kernels {
 
-enum class Trans : uint8_t { kNo, kYes };
+using kernel_types::Trans;
 
 // C[M x N] = alpha * op(A)[M x K] * op(B)[K x N] + beta * C, all row-major with leading
 // dimensions lda, ldb, ldc (elements between rows). op(X) = X or X^T.
@@ -27,6 +29,10 @@ void GemmReference(Trans trans_a, Trans trans_b, int m, int n, int k, float alph
 // aligned groups of 4 or 8; rows after the last whole group are summed in another order), not
 // cblas_sgemv. Lets a forward split one layer's rows over threads and stay bit-identical.
 bool BatchOneRowsAreIndependent();
+
+// The batch-1 product does not read the weights of trailing zero inputs, in whole blocks of
+// this many inputs (16 on AVX-512, 32 on AVX2; 0: it reads them all, as cblas_sgemv does).
+int BatchOneZeroGranule();
 
 // Name of the BLAS core OpenBLAS selected (e.g. "SkylakeX", "Haswell"), for benchmark labels.
 const char* BlasCoreName();

@@ -8,12 +8,11 @@
 // Layout is feature-major as in dense.h: [A x B] arrays, dimension d of sample b at d * B + b.
 #pragma once
 
+#include "kernels/types.h"
+
 namespace bsac::kernels {
 
-struct LogStdBounds {
-  float min = -20.0f;
-  float max = 2.0f;
-};
+using kernel_types::LogStdBounds;
 
 // action[A x B] = tanh(u), pre_tanh[A x B] = u, log_prob[B] = sum over dimensions.
 // With noise == nullptr the head is deterministic: u = m, a = tanh(m), log_prob at e = 0.

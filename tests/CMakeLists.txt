@@ -8,11 +8,22 @@ target_link_libraries(test_support PUBLIC GTest::gtest PRIVATE kernels)
 bsac_target_options(test_support)
 add_dependencies(test_support bsac)
 
-# bsac_test(<name> <source> [libraries...]): one test binary, its tests registered with ctest.
+# Runs each test once per instruction set the CPU supports (tests/support/isa_main.cc).
+add_library(test_isa_main STATIC support/isa_main.cc)
+target_link_libraries(test_isa_main PUBLIC GTest::gtest PRIVATE kernels)
+bsac_target_options(test_isa_main)
+
+# bsac_test(<name> <source> [PER_ISA] [libraries...]): one test binary, its tests registered
+# with ctest; PER_ISA: every test once per supported instruction set.
 function(bsac_test name source)
-  cmake_parse_arguments(ARG "" "" "LABELS" ${ARGN})
+  cmake_parse_arguments(ARG "PER_ISA" "" "LABELS" ${ARGN})
   add_executable(${name} ${source})
-  target_link_libraries(${name} PRIVATE ${ARG_UNPARSED_ARGUMENTS} test_support GTest::gtest_main)
+  if(ARG_PER_ISA)
+    set(main test_isa_main)
+  else()
+    set(main GTest::gtest_main)
+  endif()
+  target_link_libraries(${name} PRIVATE ${ARG_UNPARSED_ARGUMENTS} test_support ${main})
   target_compile_definitions(${name} PRIVATE
     BSAC_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     BSAC_ASSET_DIR="${PROJECT_SOURCE_DIR}/vecenv/assets"

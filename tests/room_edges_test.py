@@ -14,7 +14,9 @@ from pathlib import Path
 ROOMS = {"kernels", "vecenv", "algo", "io", "perf", "engine"}
 # room -> what it may link to (rooms and external packages, by CMake target prefix).
 ALLOWED = {
-    "kernels": {"Eigen3::Eigen", "bsac_openblas", "bsac_xsmm", "mvec"},  # mvec: glibc's vector math
+    # mvec: glibc's vector math; kernels_<isa>: its own per-instruction-set copies
+    "kernels": {"Eigen3::Eigen", "bsac_openblas", "bsac_xsmm", "mvec", "kernels_generic",
+                "kernels_avx2", "kernels_avx512"},
     "vecenv": {"mujoco::mujoco", "TBB::tbb"},
     "algo": {"kernels", "TBB::tbb", "tomlplusplus::tomlplusplus"},
     "io": {"hdf5::hdf5", "HDF5::HDF5"},

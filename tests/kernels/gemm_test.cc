@@ -102,17 +102,11 @@ TEST(Gemm, BatchOneRowRangesGiveTheBitsOfTheWholeProduct) {
 }
 
 // The batch-1 product does not read the weights of trailing zero inputs (Humanoid-v3's 84 zeros)
-// in whole vectors of 16 (AVX-512) or blocks of 32 (AVX2): NaN weights there leave the result
+// in whole vectors of 16 (AVX-512) or blocks of 32 (AVX2): BatchOneZeroGranule(): NaN weights there leave the result
 // bit-identical to finite ones, and that result is the reference loop's.
 TEST(Gemm, BatchOneProductSkipsTheWeightsOfTrailingZeroInputs) {
-#if defined(__AVX512F__)
-  constexpr int kGranule = 16;
-#elif defined(__AVX2__) && defined(__FMA__)
-  constexpr int kGranule = 32;
-#else
-  constexpr int kGranule = 0;
-  GTEST_SKIP() << "the skip belongs to the AVX-512 and AVX2 batch-1 paths";
-#endif
+  const int kGranule = BatchOneZeroGranule();
+  if (kGranule == 0) GTEST_SKIP() << "the skip belongs to the AVX-512 and AVX2 batch-1 paths";
   for (const int k : {64, 65, 256, 376, 384}) {
     for (const int zeros : {0, 1, 15, 16, 17, 84, k - 1, k}) {
       if (zeros > k) continue;
