@@ -52,6 +52,12 @@ void BM_Act(benchmark::State& state, const std::string& preset, const std::strin
   ActProbe probe(preset, env, static_cast<int>(state.range(0)));
   for (int i = 0; i < 20; ++i) probe.Act();
   for (auto _ : state) probe.Act();
+  // The floor (reading the weights once on one thread), measured after the timed loop.
+  const double floor = probe.WeightStreamMicroseconds(0.2);
+  state.counters["weight_stream_us"] = floor;
+  state.counters["floor_ratio"] = benchmark::Counter(
+      1e-6 * floor * static_cast<double>(state.iterations()),
+      benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
   state.SetLabel(preset + " " + env);
 }
 

@@ -1,5 +1,10 @@
 #include "kernels/activation.h"
 
+// GCC 12 warns falsely inside its own AVX-512 min/max intrinsics, which Eigen's tanh clamps
+// with (in Eigen's function when not inlined, so the whole file).
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#pragma GCC diagnostic ignored "-Wuninitialized"
+
 #include <Eigen/Core>
 
 namespace bsac::kernels {
@@ -18,15 +23,11 @@ void ReluBackward(float* dx, const float* dy, const float* y, int64_t n) {
   for (int64_t i = 0; i < n; ++i) dx[i] = y[i] > 0.0f ? dy[i] : 0.0f;
 }
 
-// GCC 12 warns falsely inside its own AVX-512 min/max intrinsics, which Eigen's tanh clamps with.
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
 void TanhForward(float* y, const float* x, int64_t n) {
   // Eigen's vectorised rational approximation (within a few float ulps); libm's scalar tanhf
   // was a third of a PPO run.
   Array(y, n) = ConstArray(x, n).tanh();
 }
-#pragma GCC diagnostic pop
 
 void TanhBackward(float* dx, const float* dy, const float* y, int64_t n) {
   Array(dx, n) = ConstArray(dy, n) * (1.0f - ConstArray(y, n).square());

@@ -16,6 +16,7 @@ namespace {
 using Vec = __m512;
 constexpr int kLanes = 16;
 inline Vec Broadcast(float v) { return _mm512_set1_ps(v); }
+inline Vec Load(const float* p) { return _mm512_loadu_ps(p); }
 inline Vec Fma(Vec a, Vec b, Vec c) { return _mm512_fmadd_ps(a, b, c); }
 inline Vec Add(Vec a, Vec b) { return _mm512_add_ps(a, b); }
 inline float HorizontalSum(Vec v) {
@@ -32,6 +33,7 @@ constexpr int kAccumulators = 16;
 using Vec = __m256;
 constexpr int kLanes = 8;
 inline Vec Broadcast(float v) { return _mm256_set1_ps(v); }
+inline Vec Load(const float* p) { return _mm256_loadu_ps(p); }
 inline Vec Fma(Vec a, Vec b, Vec c) { return _mm256_fmadd_ps(a, b, c); }
 inline Vec Add(Vec a, Vec b) { return _mm256_add_ps(a, b); }
 inline float HorizontalSum(Vec v) {
@@ -51,6 +53,7 @@ constexpr int kAccumulators = 12;
 using Vec = __m128;
 constexpr int kLanes = 4;
 inline Vec Broadcast(float v) { return _mm_set1_ps(v); }
+inline Vec Load(const float* p) { return _mm_loadu_ps(p); }
 inline Vec Fma(Vec a, Vec b, Vec c) { return _mm_add_ps(_mm_mul_ps(a, b), c); }
 inline Vec Add(Vec a, Vec b) { return _mm_add_ps(a, b); }
 inline float HorizontalSum(Vec v) {
@@ -105,6 +108,19 @@ double MeasureFmaPeakGflopsImpl() {
 }  // namespace
 
 double MeasureFmaPeakGflops() { return MeasureFmaPeakGflopsImpl(); }
+
+float StreamSum(const float* x, int64_t n) {
+  constexpr int kChains = 4;
+  Vec acc[kChains];
+  for (auto& a : acc) a = Broadcast(0.0f);
+  int64_t i = 0;
+  for (; i + kChains * kLanes <= n; i += kChains * kLanes) {
+    for (int c = 0; c < kChains; ++c) acc[c] = Add(acc[c], Load(x + i + c * kLanes));
+  }
+  float sum = HorizontalSum(Add(Add(acc[0], acc[1]), Add(acc[2], acc[3])));
+  for (; i < n; ++i) sum += x[i];
+  return sum;
+}
 
 const char* FmaVectorName() { return kVectorNameValue; }
 void FmaChains(int64_t iterations) { FmaChainsImpl(iterations); }

@@ -13,6 +13,10 @@ double MeasureFmaPeakGflops();
 double MeasureFmaPeakGflops(int threads);
 // "AVX-512", "AVX2" or "SSE2 (no FMA)".
 const char* FmaVectorName();
+// The sum of n floats, each read once at the full vector width (independent accumulators, no
+// other work): the floor of any kernel that must read those bytes, such as the batch-1 actor's
+// weights.
+float StreamSum(const float* x, int64_t n);
 // The loop itself, `iterations` times (for timing it in a benchmark harness), and its flops.
 void FmaChains(int64_t iterations);
 double FmaFlopsPerIteration();

@@ -276,6 +276,7 @@ double MeasureFmaPeakGflops(int threads) {
 }
 const char* FmaVectorName() { return Active().fma_vector_name(); }
 void FmaChains(int64_t iterations) { Active().fma_chains(iterations); }
+float StreamSum(const float* x, int64_t n) { return Active().stream_sum(x, n); }
 double FmaFlopsPerIteration() { return Active().fma_flops_per_iteration(); }
 
 }  // namespace bsac::kernels

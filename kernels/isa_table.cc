@@ -43,6 +43,7 @@ const kernel_dispatch::KernelTable& IsaTable() {
       static_cast<double (*)()>(&MeasureFmaPeakGflops),
       &FmaVectorName,
       &FmaChains,
+      &StreamSum,
       &FmaFlopsPerIteration,
   };
   return table;

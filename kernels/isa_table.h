@@ -63,6 +63,7 @@ struct KernelTable {
   double (*measure_fma_peak_gflops)();
   const char* (*fma_vector_name)();
   void (*fma_chains)(int64_t);
+  float (*stream_sum)(const float*, int64_t);
   double (*fma_flops_per_iteration)();
 };
 

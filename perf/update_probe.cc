@@ -3,10 +3,12 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <functional>
 #include <vector>
 
 #include "algo/bsac.h"
 #include "algo/td3.h"
+#include "kernels/fma_peak.h"
 #include "kernels/rng.h"
 #include "vecenv/registry.h"
 
@@ -135,17 +137,38 @@ void ActProbe::Act() {
   impl_->learner->Act(impl_->obs.data(), 1, /*deterministic=*/true, 0, impl_->action.data());
 }
 
-double ActProbe::Microseconds(double seconds) {
-  for (int i = 0; i < 20; ++i) Act();  // warm up (workspace, caches)
+namespace {
+
+// Median over batches of 50 calls of one call's wall time, in microseconds.
+double MedianMicroseconds(const std::function<void()>& call, double seconds) {
+  for (int i = 0; i < 20; ++i) call();  // warm up (workspace, caches)
   std::vector<double> per_call;
   const double start = Now();
   do {
     const double t0 = Now();
-    for (int i = 0; i < 50; ++i) Act();
+    for (int i = 0; i < 50; ++i) call();
     per_call.push_back((Now() - t0) / 50 * 1e6);
   } while (Now() - start < seconds);
   std::nth_element(per_call.begin(), per_call.begin() + per_call.size() / 2, per_call.end());
   return per_call[per_call.size() / 2];
+}
+
+volatile float g_stream_sink = 0.0f;
+
+}  // namespace
+
+double ActProbe::Microseconds(double seconds) {
+  return MedianMicroseconds([this] { Act(); }, seconds);
+}
+
+double ActProbe::WeightStreamMicroseconds(double seconds) {
+  const kernels::ParamArena& p = impl_->learner->actor_params();
+  return MedianMicroseconds([&p] { g_stream_sink = kernels::StreamSum(p.data(), p.size()); },
+                            seconds);
+}
+
+int64_t ActProbe::weight_bytes() const {
+  return impl_->learner->actor_params().size() * static_cast<int64_t>(sizeof(float));
 }
 
 }  // namespace bsac::perf

@@ -49,6 +49,11 @@ class ActProbe {
   // Median over batches of calls of the wall time of one call, in microseconds, measured for
   // at least `seconds`.
   double Microseconds(double seconds);
+  // The floor of a call: the same median for reading the actor's weight bytes once on one
+  // thread at the full vector width (kernels::StreamSum over its parameters), warm as the
+  // weights are between calls.
+  double WeightStreamMicroseconds(double seconds);
+  int64_t weight_bytes() const;
 
  private:
   struct Impl;

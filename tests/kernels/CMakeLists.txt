@@ -6,6 +6,7 @@ bsac_test(tanh_gaussian_test tanh_gaussian_test.cc PER_ISA kernels)
 bsac_test(loss_test loss_test.cc PER_ISA kernels)
 bsac_test(adam_test adam_test.cc PER_ISA kernels)
 bsac_test(param_arena_test param_arena_test.cc PER_ISA kernels)
+bsac_test(fma_peak_test fma_peak_test.cc PER_ISA kernels)
 
 # The kernels again, with assertions on, so that Eigen's EIGEN_RUNTIME_NO_MALLOC check is live
 # (the portable copy alone: Eigen allocates alike whatever the instruction set).
