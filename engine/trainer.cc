@@ -216,7 +216,6 @@ int Trainer::Run() {
 
 int Trainer::Loop() {
   State& s = *s_;
-  const RunConfig& c = s.config;
   InstallStopSignals();
   s.start = s.rate_time = Now();
   s.rate_steps = s.step;

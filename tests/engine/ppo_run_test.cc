@@ -2,18 +2,17 @@
 // taken in the middle of a rollout, and the numpy loader reading the checkpoint's policy
 // (normalisation included).
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
-#include <sstream>
 
 #include "engine/checkpoint.h"
 #include "engine/policy.h"
 #include "io/h5_file.h"
 #include "tests/support/files.h"
 #include "tests/support/process.h"
+#include "tests/support/python_loader.h"
 
 namespace bsac::engine {
 namespace {
@@ -67,32 +66,16 @@ TEST(PpoRun, TrainsEvaluatesAndResumesExactly) {
   EXPECT_NE(eval.out.find("over 2 episodes"), std::string::npos) << eval.out;
 
   // The numpy loader's action is the C++ policy's deterministic action.
-  const char* python = "/usr/bin/python3";
-  if (access(python, X_OK) != 0 ||
-      RunProcess({python, "-c", "import h5py, numpy"}).exit_code != 0) {
-    GTEST_SKIP() << "needs /usr/bin/python3 with h5py and numpy";
-  }
   LoadedPolicy p = LoadPolicy(last, "", 0, 1);
   for (float scale : {0.3f, 40.0f}) {  // inside and beyond the observation clip
     std::vector<float> obs(11);
-    std::string arg;
-    for (int j = 0; j < 11; ++j) {
-      obs[j] = std::sin(0.7f * j) * scale;
-      char buf[32];
-      std::snprintf(buf, sizeof buf, "%.9g", obs[j]);
-      arg += (j ? "," : "") + std::string(buf);
-    }
-    const auto py = RunProcess({python, std::string(BSAC_SOURCE_DIR) + "/tools/load_checkpoint.py",
-                                last, "--obs", arg});
-    ASSERT_EQ(py.exit_code, 0) << py.err;
+    for (int j = 0; j < 11; ++j) obs[j] = std::sin(0.7f * j) * scale;
+    const auto py = bsac::testing::PythonLoaderAction(last, obs);
+    if (!py) GTEST_SKIP() << "needs /usr/bin/python3 with h5py and numpy";
     std::vector<float> act(3);
     p.learner->Act(obs.data(), 1, true, 0, act.data());
-    std::istringstream in(py.out);
-    for (int d = 0; d < 3; ++d) {
-      double v = NAN;
-      ASSERT_TRUE(in >> v) << py.out;
-      EXPECT_NEAR(v, act[d], 1e-5) << d;  // Hopper's bounds are [-1, 1]
-    }
+    ASSERT_EQ(py->size(), 3u);
+    for (int d = 0; d < 3; ++d) EXPECT_NEAR((*py)[d], act[d], 1e-5) << d;  // bounds [-1, 1]
   }
 }
 

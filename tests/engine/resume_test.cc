@@ -84,6 +84,15 @@ std::string Read(const fs::path& p) {
   return s.str();
 }
 
+// "kind,step" of every line of a metrics.csv: equal for two runs when each row was written once.
+std::vector<std::string> RowKinds(const fs::path& metrics) {
+  std::vector<std::string> out;
+  std::istringstream in(Read(metrics));
+  std::string line;
+  while (std::getline(in, line)) out.push_back(line.substr(0, line.find(',', line.find(',') + 1)));
+  return out;
+}
+
 // The step of the last "step N/M" progress line.
 long LastLoggedStep(const std::string& log) {
   const size_t at = log.rfind("step ");
@@ -207,14 +216,7 @@ TEST(Resume, SurvivesSigkillAtAnyMoment) {
   for (const auto& e : fs::directory_iterator(run / "checkpoints")) {
     EXPECT_EQ(e.path().filename().string().find(".tmp-"), std::string::npos) << e.path();
   }
-  const auto rows = [](const std::string& csv) {
-    std::vector<std::string> out;
-    std::istringstream in(csv);
-    std::string line;
-    while (std::getline(in, line)) out.push_back(line.substr(0, line.find(',', line.find(',') + 1)));
-    return out;
-  };
-  EXPECT_EQ(rows(Read(run / "metrics.csv")), rows(Read(whole / "metrics.csv")));
+  EXPECT_EQ(RowKinds(run / "metrics.csv"), RowKinds(whole / "metrics.csv"));
 }
 
 // A full disk (here a file-size limit that the replay dump of step 3000 is the first file to
@@ -248,14 +250,7 @@ TEST(Resume, DiskFullStopsCleanlyAndResumesOnceSpaceIsBack) {
   ASSERT_EQ(a.size(), b.size());
   EXPECT_EQ(std::memcmp(a.data(), b.data(), a.size() * sizeof(float)), 0);
   // The rows between the checkpoint and the failure were dropped and written again, once.
-  const auto steps = [](const std::string& csv) {
-    std::vector<std::string> out;
-    std::istringstream in(csv);
-    std::string line;
-    while (std::getline(in, line)) out.push_back(line.substr(0, line.find(',', line.find(',') + 1)));
-    return out;
-  };
-  EXPECT_EQ(steps(Read(full / "metrics.csv")), steps(Read(whole / "metrics.csv")));
+  EXPECT_EQ(RowKinds(full / "metrics.csv"), RowKinds(whole / "metrics.csv"));
 }
 
 // A machine crash can leave the newest checkpoint damaged (a writer's own death cannot: its
