@@ -27,7 +27,8 @@ inline std::optional<std::vector<double>> PythonLoaderAction(const std::string& 
   for (size_t j = 0; j < obs.size(); ++j) {
     char buf[32];
     std::snprintf(buf, sizeof buf, "%.9g", obs[j]);
-    arg += (j ? "," : "") + std::string(buf);
+    if (j > 0) arg += ',';
+    arg += buf;
   }
   const auto py = RunProcess({python, std::string(BSAC_SOURCE_DIR) + "/tools/load_checkpoint.py",
                               checkpoint, "--obs", arg});
