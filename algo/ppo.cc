@@ -263,7 +263,8 @@ void PpoLearner::Observe(const Transitions& t) {
   if (t.next_obs == nullptr) throw std::logic_error("PPO: Observe needs next_obs");
   const int n = num_envs_;
   const int64_t row0 = filled_ * n;
-  std::vector<double> reward(t.reward, t.reward + n);
+  std::vector<double>& reward = reward_;
+  reward.assign(t.reward, t.reward + n);
   if (config_.normalize_rewards) {
     for (int e = 0; e < n; ++e) returns_[e] = returns_[e] * config_.gamma + t.reward[e];
     return_stats_.Update(returns_.data(), n);
@@ -417,7 +418,8 @@ void PpoLearner::Minibatch(const int64_t* index, int size, double* kl, double* c
     adv_std = std::sqrt(ss / (size - 1)) + 1e-8;  // torch's unbiased std
   }
   const float* log_std = actor_params_.Param(log_std_);
-  std::vector<double> dlog_std(a, 0.0);
+  std::vector<double>& dlog_std = dlog_std_;
+  dlog_std.assign(a, 0.0);
   const double c = config_.clip_range, inv = 1.0 / size;
   double pg_sum = 0, v_sum = 0, kl_sum = 0, clip_count = 0;
   for (int b = 0; b < size; ++b) {

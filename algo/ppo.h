@@ -158,6 +158,7 @@ class PpoLearner final : public Learner {
   TanhMlp::Workspace mb_actor_ws_, mb_critic_ws_;  // minibatches
   std::vector<float> x_, noise_, mean_, value_;
   std::vector<float> mb_obs_, mb_action_;
+  std::vector<double> reward_, dlog_std_;  // one step's rewards; a minibatch's log-std gradient
 };
 
 }  // namespace bsac::algo
