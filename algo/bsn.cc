@@ -9,6 +9,20 @@
 namespace bsac::algo {
 namespace {
 
+// Names become HDF5 group names (/actor/<node>/...), metrics columns (entropy_<node>), TOML
+// strings and Graphviz ids, so they keep to characters that need no escaping in any of them.
+constexpr const char* kPlainNameRule =
+    "may hold only letters, digits, '_', '-' and '.' (at most 64 characters)";
+bool IsPlainName(const std::string& name) {
+  if (name.empty() || name.size() > 64) return false;
+  for (const char c : name) {
+    const bool ok = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') ||
+                    c == '_' || c == '-' || c == '.';
+    if (!ok) return false;
+  }
+  return name != "." && name != "..";
+}
+
 std::string Join(const std::vector<int>& v) {
   std::string s;
   for (size_t i = 0; i < v.size(); ++i) s += (i ? ", " : "") + std::to_string(v[i]);
@@ -69,12 +83,18 @@ std::vector<Preset> PaperPresets() {
 BsnSpec::BsnSpec(std::string name, std::vector<BsnNode> nodes, int action_size)
     : name_(std::move(name)), action_size_(action_size), nodes_(std::move(nodes)) {
   const std::string where = "BSN spec '" + name_ + "': ";
+  if (!name_.empty() && !IsPlainName(name_)) {
+    throw std::invalid_argument(where + "the name " + kPlainNameRule);
+  }
   if (nodes_.empty()) throw std::invalid_argument(where + "has no nodes");
   if (action_size_ <= 0) throw std::invalid_argument(where + "action size must be positive");
   std::map<std::string, int> index;
   for (int i = 0; i < num_nodes(); ++i) {
     const auto& n = nodes_[i];
     if (n.name.empty()) throw std::invalid_argument(where + "node " + std::to_string(i) + " has no name");
+    if (!IsPlainName(n.name)) {
+      throw std::invalid_argument(where + "node name '" + n.name + "' " + kPlainNameRule);
+    }
     if (!index.emplace(n.name, i).second) {
       throw std::invalid_argument(where + "node name '" + n.name + "' is used twice");
     }

@@ -5,6 +5,8 @@
 
 #include <algorithm>
 
+#include "common/tsan.h"
+
 namespace bsac::algo {
 
 struct ShardArena::Impl {
@@ -18,14 +20,18 @@ ShardArena::~ShardArena() = default;
 int ShardArena::threads() const { return impl_->arena.max_concurrency(); }
 
 void ShardArena::ForEach(int count, const std::function<void(int)>& fn) {
+  ForkJoin edges;
   impl_->arena.execute([&] {
     tbb::parallel_for(
         tbb::blocked_range<int>(0, count, 1),
         [&](const tbb::blocked_range<int>& r) {
+          edges.TaskBegins();
           for (int i = r.begin(); i != r.end(); ++i) fn(i);
+          edges.TaskEnds();
         },
         tbb::static_partitioner());
   });
+  edges.Joined();
 }
 
 void ShardArena::Ranges(int64_t n, const std::function<void(int64_t, int64_t)>& fn) {
@@ -34,12 +40,18 @@ void ShardArena::Ranges(int64_t n, const std::function<void(int64_t, int64_t)>& 
     fn(0, n);
     return;
   }
+  ForkJoin edges;
   impl_->arena.execute([&] {
     tbb::parallel_for(
         tbb::blocked_range<int64_t>(0, n, kGrain),
-        [&](const tbb::blocked_range<int64_t>& r) { fn(r.begin(), r.end()); },
+        [&](const tbb::blocked_range<int64_t>& r) {
+          edges.TaskBegins();
+          fn(r.begin(), r.end());
+          edges.TaskEnds();
+        },
         tbb::static_partitioner());
   });
+  edges.Joined();
 }
 
 kernels::Adam::RangeRunner ShardArena::Runner() {

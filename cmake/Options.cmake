@@ -3,11 +3,17 @@ option(BSAC_NATIVE "Compile our targets other than the kernels' per-ISA copies f
 option(BSAC_WERROR "Treat compiler warnings in our targets as errors (CI turns this on)" OFF)
 option(BSAC_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(BSAC_TSAN "Build with ThreadSanitizer (exclusive with BSAC_SANITIZE)" OFF)
+option(BSAC_FUZZ "Build the libFuzzer harnesses under tests/fuzz (clang; with BSAC_SANITIZE in CI)" OFF)
 option(BSAC_BUILD_TESTS "Build the GoogleTest suite under tests/" ON)
 option(BSAC_BUILD_BENCH "Build the Google Benchmark targets under bench/" ON)
 
 if(BSAC_SANITIZE AND BSAC_TSAN)
   message(FATAL_ERROR "BSAC_SANITIZE and BSAC_TSAN cannot be combined; choose one.")
+endif()
+
+if(BSAC_FUZZ AND NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+  message(FATAL_ERROR "BSAC_FUZZ needs clang's libFuzzer: configure with "
+                      "CC=clang CXX=clang++ (Debian packages clang, libclang-rt-14-dev).")
 endif()
 
 if(CMAKE_CXX_FLAGS MATCHES "fast-math|Ofast")
@@ -32,6 +38,10 @@ function(bsac_target_options target)
   endif()
   if(BSAC_NATIVE AND NOT ARG_NO_NATIVE)
     target_compile_options(${target} PRIVATE -march=native)
+  endif()
+  # Coverage for libFuzzer's guidance; the per-ISA SIMD copies hold no input parsing.
+  if(BSAC_FUZZ AND NOT ARG_NO_NATIVE)
+    target_compile_options(${target} PRIVATE -fsanitize=fuzzer-no-link)
   endif()
 endfunction()
 

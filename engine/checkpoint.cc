@@ -169,7 +169,7 @@ CheckpointInfo ReadInfo(const H5File& f) {
     throw std::runtime_error(f.path() + ": dataset '/trainer/state' has shape " +
                              io::ToString(state_shape) + ", expected [n]");
   }
-  info.trainer_state.assign(state.begin(), state.end());
+  info.trainer_state.assign(reinterpret_cast<const char*>(state.data()), state.size());
   if (f.GetInt("/", "text_checksum") != TextChecksum(Texts(info))) {
     throw std::runtime_error(f.path() + ": the text attributes (task id, BSN, configuration, "
                              "versions) do not match their checksum: the file is damaged");

@@ -1,5 +1,7 @@
 #include "engine/replay_io.h"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <stdexcept>
 #include <vector>
@@ -44,9 +46,20 @@ void SaveReplayDump(const std::string& path, const algo::ReplayBuffer& buffer) {
   writer.Commit();
 }
 
-algo::ReplayBuffer LoadReplayDump(const std::string& path) {
+algo::ReplayBuffer LoadReplayDump(const std::string& path, const algo::ReplayBuffer& like) {
   const io::ReplayDumpReader reader(path);
   const io::ReplayDumpHeader& h = reader.header();
+  // A forged capacity would otherwise allocate whatever the file claims.
+  if (h.capacity != like.capacity() || h.obs_size != like.obs_size() ||
+      h.action_size != like.action_size() || h.num_envs != like.num_envs() ||
+      h.final_capacity != like.final_capacity()) {
+    throw std::runtime_error(fmt::format(
+        "{}: replay dump of capacity {} (final {}), {} obs, {} actions, {} envs; the run's buffer "
+        "has capacity {} (final {}), {} obs, {} actions, {} envs",
+        path, h.capacity, h.final_capacity, h.obs_size, h.action_size, h.num_envs,
+        like.capacity(), like.final_capacity(), like.obs_size(), like.action_size(),
+        like.num_envs()));
+  }
   if (h.capacity % h.num_envs != 0) {
     throw std::runtime_error(path + ": replay capacity " + std::to_string(h.capacity) +
                              " is not a multiple of " + std::to_string(h.num_envs) + " envs");

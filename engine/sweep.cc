@@ -232,9 +232,10 @@ Grid ReadGrid(const std::string& path, const std::string& out) {
         }
         if (seed_axis) point.emplace_back("seed", seed_axis->values[s]);
         bool applies = true;
-        for (const auto& [key, allowed] : v.only) {
+        for (const auto& only : v.only) {
+          const auto& allowed = only.second;
           const auto it = std::find_if(point.begin(), point.end(),
-                                       [&](const auto& p) { return p.first == key; });
+                                       [&](const auto& p) { return p.first == only.first; });
           if (it == point.end() ||
               std::find(allowed.begin(), allowed.end(), it->second) == allowed.end()) {
             applies = false;

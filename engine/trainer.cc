@@ -503,8 +503,14 @@ int Trainer::Resume(const std::string& run_dir, std::FILE* log, int threads_over
   } else {
     for (const fs::path& dump : {ReplayDumpPath(dir, s.step), dir / "checkpoints" / "replay.h5"}) {
       if (!fs::exists(dump)) continue;
-      algo::ReplayBuffer loaded = LoadReplayDump(dump.string());
-      if (loaded.added() == s.step && loaded.capacity() == replay->capacity()) {
+      algo::ReplayBuffer loaded;
+      try {
+        loaded = LoadReplayDump(dump.string(), *replay);
+      } catch (const std::exception& e) {
+        s.progress->Message(fmt::format("bsac: not using the replay dump {}", e.what()));
+        continue;
+      }
+      if (loaded.added() == s.step) {
         *replay = std::move(loaded);
         exact = true;
         // Dumps of other steps (a checkpoint that was never written, or was damaged) are of no

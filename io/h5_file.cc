@@ -134,9 +134,21 @@ Shape SpaceShape(hid_t space) {
   return Shape(dims.begin(), dims.end());
 }
 
+// Variable-length UTF-8: what older files hold, read for them.
 Handle StringType() {
   Handle t(H5Tcopy(H5T_C_S1));
   H5Tset_size(t.get(), H5T_VARIABLE);
+  H5Tset_cset(t.get(), H5T_CSET_UTF8);
+  return t;
+}
+
+// What we write: fixed-length, null-padded UTF-8 of `size` bytes. Its bytes live in the
+// attribute's (checksummed) object header; variable-length strings live in HDF5's global heap,
+// which has no checksum, and HDF5 1.10 overruns memory on a damaged heap reference.
+Handle FixedStringType(size_t size) {
+  Handle t(H5Tcopy(H5T_C_S1));
+  H5Tset_size(t.get(), std::max<size_t>(size, 1));
+  H5Tset_strpad(t.get(), H5T_STR_NULLPAD);
   H5Tset_cset(t.get(), H5T_CSET_UTF8);
   return t;
 }
@@ -413,7 +425,7 @@ DType H5File::DatasetType(const std::string& path) const {
                 DescribeType(type.get()) + ", which this program does not read");
 }
 
-void H5File::Read(const std::string& path, DType type, void* out, const Shape& expected) const {
+void H5File::CheckReadable(const std::string& path, DType type, const Shape& expected) const {
   if (!IsDataset(path)) BSAC_H5_FAIL("missing dataset", path);
   Handle ds(H5Dopen2(id_, ForHdf5(path).c_str(), H5P_DEFAULT));
   Handle space(H5Dget_space(ds.get()));
@@ -428,7 +440,22 @@ void H5File::Read(const std::string& path, DType type, void* out, const Shape& e
     throw H5Error("dataset '" + ForHdf5(path) + "' in " + path_ + " has type " +
                   DescribeType(file_type.get()) + ", expected " + ToString(type));
   }
-  if (Count(shape) == 0) return;
+  const double bytes = static_cast<double>(Count(shape)) * static_cast<double>(ElementSize(type));
+  const double stored = static_cast<double>(H5Dget_storage_size(ds.get()));
+  constexpr double kMaxRatio = 1100, kSmall = 1 << 20;  // deflate expands at most 1032x
+  if (bytes > kSmall && bytes > kMaxRatio * stored) {
+    throw H5Error("dataset '" + ForHdf5(path) + "' in " + path_ + " claims " +
+                  std::to_string(static_cast<int64_t>(bytes)) + " bytes but stores " +
+                  std::to_string(static_cast<int64_t>(stored)) +
+                  " (a damaged or forged size; the file is not usable)");
+  }
+}
+
+void H5File::Read(const std::string& path, DType type, void* out, const Shape& expected) const {
+  CheckReadable(path, type, expected);
+  if (Count(expected) == 0) return;
+  Handle ds(H5Dopen2(id_, ForHdf5(path).c_str(), H5P_DEFAULT));
+  if (!ds.ok()) BSAC_H5_FAIL("cannot open dataset", path);
   if (H5Dread(ds.get(), MemType(type), H5S_ALL, H5S_ALL, H5P_DEFAULT, out) < 0) {
     BSAC_H5_FAIL("cannot read dataset (damaged data?)", path);
   }
@@ -535,10 +562,11 @@ void H5File::SetString(const std::string& object, const std::string& name,
                        const std::string& value) {
   Handle obj = OpenObject(id_, object);
   if (!obj.ok()) BSAC_H5_ATTR_FAIL("no object for attribute", object, name);
-  Handle type = StringType();
+  Handle type = FixedStringType(value.size());
   Handle space(H5Screate(H5S_SCALAR));
-  const char* text = value.c_str();
-  if (!WriteAttribute(obj.get(), name, type.get(), type.get(), space.get(), &text)) {
+  std::string text = value;
+  text.resize(std::max<size_t>(value.size(), 1), '\0');
+  if (!WriteAttribute(obj.get(), name, type.get(), type.get(), space.get(), text.data())) {
     BSAC_H5_ATTR_FAIL("cannot write attribute", object, name);
   }
 }
@@ -565,14 +593,16 @@ void H5File::SetStrings(const std::string& object, const std::string& name,
                         const std::vector<std::string>& values) {
   Handle obj = OpenObject(id_, object);
   if (!obj.ok()) BSAC_H5_ATTR_FAIL("no object for attribute", object, name);
-  Handle type = StringType();
+  size_t width = 1;
+  for (const auto& v : values) width = std::max(width, v.size());
+  Handle type = FixedStringType(width);
   const hsize_t n = values.size();
   Handle space(H5Screate_simple(1, &n, nullptr));
-  std::vector<const char*> texts;
-  for (const auto& v : values) texts.push_back(v.c_str());
-  const char* none = "";
-  if (!WriteAttribute(obj.get(), name, type.get(), type.get(), space.get(),
-                      texts.empty() ? &none : texts.data())) {
+  std::vector<char> texts(width * std::max<size_t>(values.size(), 1), '\0');
+  for (size_t i = 0; i < values.size(); ++i) {
+    std::copy(values[i].begin(), values[i].end(), texts.begin() + i * width);
+  }
+  if (!WriteAttribute(obj.get(), name, type.get(), type.get(), space.get(), texts.data())) {
     BSAC_H5_ATTR_FAIL("cannot write attribute", object, name);
   }
 }

@@ -81,6 +81,7 @@ class H5File {
   void Read(const std::string& path, DType type, void* out, const Shape& expected) const;
   template <typename T>
   std::vector<T> Read(const std::string& path, const Shape& expected) const {
+    CheckReadable(path, DTypeOf<T>(), expected);  // before a buffer of the claimed size exists
     std::vector<T> out(static_cast<size_t>(Count(expected)));
     Read(path, DTypeOf<T>(), out.data(), expected);
     return out;
@@ -128,6 +129,9 @@ class H5File {
  private:
   H5File(std::string path, int64_t id) : path_(std::move(path)), id_(id) {}
   void CheckCount(const std::string& path, int64_t count, const Shape& shape) const;
+  // Throws unless `path` is a dataset of `type` and shape `expected` whose data the file can
+  // hold: more than about 1000x its stored bytes (deflate's limit) is a damaged or forged size.
+  void CheckReadable(const std::string& path, DType type, const Shape& expected) const;
   std::string path_;
   int64_t id_ = -1;  // hid_t
 };

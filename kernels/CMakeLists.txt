@@ -10,7 +10,7 @@
 # (kernels=kernels_<isa>) so that the copies do not collide; isa.cc forwards the public
 # functions to the copy chosen at start-up.
 # bsac_kernels_library(<name> ISAS <isa>... [CHECKED]): the kernels with copies for the given
-# instruction sets (all three, or generic alone); CHECKED keeps assertions on (-UNDEBUG).
+# instruction sets (generic and any of avx2, avx512); CHECKED keeps assertions on (-UNDEBUG).
 function(bsac_kernels_library name)
   cmake_parse_arguments(ARG "CHECKED" "" "ISAS" ${ARGN})
   set(dir ${PROJECT_SOURCE_DIR}/kernels)
@@ -41,13 +41,28 @@ function(bsac_kernels_library name)
   target_link_libraries(${name} PUBLIC Eigen3::Eigen PRIVATE bsac_xsmm bsac_openblas mvec)
   # Lets a test forbid Eigen heap allocation (Eigen::internal::set_is_malloc_allowed(false)).
   target_compile_definitions(${name} PUBLIC EIGEN_RUNTIME_NO_MALLOC)
-  if(NOT "avx2" IN_LIST ARG_ISAS)
-    target_compile_definitions(${name} PRIVATE BSAC_KERNELS_GENERIC_ONLY)
-  endif()
+  foreach(isa avx2 avx512)
+    if(isa IN_LIST ARG_ISAS)
+      string(TOUPPER ${isa} upper)
+      target_compile_definitions(${name} PRIVATE BSAC_KERNELS_HAVE_${upper})
+    endif()
+  endforeach()
   if(ARG_CHECKED)
     target_compile_options(${name} PUBLIC -UNDEBUG)
   endif()
   bsac_target_options(${name})
 endfunction()
 
-bsac_kernels_library(kernels ISAS generic avx2 avx512)
+# BSAC_KERNEL_ISAS trims the copies (a sanitizer build need not compile a copy its CPU cannot
+# run); a binary without a copy runs the next one its CPU has.
+set(BSAC_KERNEL_ISAS generic avx2 avx512 CACHE STRING
+    "Instruction sets the kernels are compiled for (generic and any of avx2, avx512)")
+if(NOT "generic" IN_LIST BSAC_KERNEL_ISAS)
+  message(FATAL_ERROR "BSAC_KERNEL_ISAS must hold generic (it has: ${BSAC_KERNEL_ISAS})")
+endif()
+foreach(isa ${BSAC_KERNEL_ISAS})
+  if(NOT isa MATCHES "^(generic|avx2|avx512)$")
+    message(FATAL_ERROR "BSAC_KERNEL_ISAS: unknown instruction set '${isa}' (known: generic, avx2, avx512)")
+  endif()
+endforeach()
+bsac_kernels_library(kernels ISAS ${BSAC_KERNEL_ISAS})

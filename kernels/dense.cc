@@ -177,6 +177,15 @@ void ProjectSmallForwardBlock(float* y, const float* w, const float* b, const fl
 // -Wmaybe-uninitialized on their undefined pass-through operand).
 using Float16 = float __attribute__((vector_size(64)));
 using Int16 = int __attribute__((vector_size(64)));
+#if defined(__clang__)
+// Clang has no __builtin_shuffle; it folds constant-index permutes into the same shuffles.
+inline __m512 Shuffle(__m512 a, __m512 b, Int16 index) {
+  return _mm512_permutex2var_ps(a, reinterpret_cast<__m512i>(index), b);
+}
+inline __m512 Shuffle(__m512 a, Int16 index) {
+  return _mm512_permutexvar_ps(reinterpret_cast<__m512i>(index), a);
+}
+#else
 inline __m512 Shuffle(__m512 a, __m512 b, Int16 index) {
   return reinterpret_cast<__m512>(
       __builtin_shuffle(reinterpret_cast<Float16>(a), reinterpret_cast<Float16>(b), index));
@@ -184,6 +193,7 @@ inline __m512 Shuffle(__m512 a, __m512 b, Int16 index) {
 inline __m512 Shuffle(__m512 a, Int16 index) {
   return reinterpret_cast<__m512>(__builtin_shuffle(reinterpret_cast<Float16>(a), index));
 }
+#endif
 
 // Lane j of the result = the sum of the 16 lanes of v[j]: a transpose-and-add tree (30 two-source
 // shuffles and 15 adds for 16 sums, against about 5 instructions per sum one at a time). The

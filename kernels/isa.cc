@@ -2,6 +2,8 @@
 // use (one indirect call per kernel call, nothing per element).
 #include "kernels/isa.h"
 
+#include <cpuid.h>
+
 #include <atomic>
 #include <cstdlib>
 #include <mutex>
@@ -20,9 +22,12 @@ extern "C" int openblas_get_parallel(void);  // cblas.h: 0 serial, 1 pthreads, 2
 extern "C" char* openblas_get_corename(void);
 
 namespace bsac {
+// The copies this library holds (BSAC_KERNEL_ISAS; the portable one always).
 namespace kernels_generic { const kernel_dispatch::KernelTable& IsaTable(); }
-#if !defined(BSAC_KERNELS_GENERIC_ONLY)  // a library with the portable copy alone (tests)
+#if defined(BSAC_KERNELS_HAVE_AVX2)
 namespace kernels_avx2 { const kernel_dispatch::KernelTable& IsaTable(); }
+#endif
+#if defined(BSAC_KERNELS_HAVE_AVX512)
 namespace kernels_avx512 { const kernel_dispatch::KernelTable& IsaTable(); }
 #endif
 }  // namespace bsac
@@ -33,15 +38,27 @@ namespace {
 using kernel_dispatch::KernelTable;
 
 const KernelTable& TableOf(Isa isa) {
-#if !defined(BSAC_KERNELS_GENERIC_ONLY)
-  switch (isa) {
-    case Isa::kAvx512: return kernels_avx512::IsaTable();
-    case Isa::kAvx2: return kernels_avx2::IsaTable();
-    case Isa::kGeneric: break;
-  }
+#if defined(BSAC_KERNELS_HAVE_AVX512)
+  if (isa == Isa::kAvx512) return kernels_avx512::IsaTable();
+#endif
+#if defined(BSAC_KERNELS_HAVE_AVX2)
+  if (isa == Isa::kAvx2) return kernels_avx2::IsaTable();
 #endif
   (void)isa;
   return kernels_generic::IsaTable();
+}
+
+bool Compiled(Isa isa) {
+  switch (isa) {
+#if defined(BSAC_KERNELS_HAVE_AVX512)
+    case Isa::kAvx512: return true;
+#endif
+#if defined(BSAC_KERNELS_HAVE_AVX2)
+    case Isa::kAvx2: return true;
+#endif
+    case Isa::kGeneric: return true;
+    default: return false;
+  }
 }
 
 std::atomic<const KernelTable*> g_table{nullptr};
@@ -76,7 +93,10 @@ const KernelTable& Active() {
     isa = ParseIsa(forced);
     if (!IsaSupported(isa)) {
       throw std::invalid_argument(std::string("BSAC_ISA=") + forced +
-                                  ": this CPU does not support it (it runs: " + Supported() +
+                                  (Compiled(isa) ? ": this CPU does not support it"
+                                                 : ": this build has no such kernels "
+                                                   "(BSAC_KERNEL_ISAS)") +
+                                  " (it runs: " + Supported() +
                                   "); unset BSAC_ISA or choose one of those");
     }
   }
@@ -105,24 +125,31 @@ Isa ParseIsa(const std::string& name) {
                               "'; known: avx512, avx2, generic");
 }
 
-bool IsaSupported(Isa isa) {
-#if defined(BSAC_KERNELS_GENERIC_ONLY)
-  return isa == Isa::kGeneric;
-#endif
+namespace {
+// Features clang's __builtin_cpu_supports does not name (clang 14: f16c, movbe).
+bool CpuidLeaf1Ecx(unsigned bit) {
+  unsigned a = 0, b = 0, c = 0, d = 0;
+  return __get_cpuid(1, &a, &b, &c, &d) != 0 && (c & bit) != 0;
+}
+
+bool CpuHas(Isa isa) {
   __builtin_cpu_init();
   switch (isa) {
     case Isa::kAvx512:  // x86-64-v4, which the avx512 kernels are compiled for
       return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&
              __builtin_cpu_supports("avx512dq") && __builtin_cpu_supports("avx512vl") &&
-             __builtin_cpu_supports("avx512cd") && IsaSupported(Isa::kAvx2);
+             __builtin_cpu_supports("avx512cd") && CpuHas(Isa::kAvx2);
     case Isa::kAvx2:  // x86-64-v3
       return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma") &&
              __builtin_cpu_supports("bmi") && __builtin_cpu_supports("bmi2") &&
-             __builtin_cpu_supports("f16c") && __builtin_cpu_supports("movbe");
+             CpuidLeaf1Ecx(bit_F16C) && CpuidLeaf1Ecx(bit_MOVBE);
     case Isa::kGeneric: break;
   }
   return true;
 }
+}  // namespace
+
+bool IsaSupported(Isa isa) { return Compiled(isa) && CpuHas(isa); }
 
 std::vector<Isa> SupportedIsas() {
   std::vector<Isa> out;
@@ -138,6 +165,11 @@ Isa ActiveIsa() {
 }
 
 void UseIsa(Isa isa) {
+  if (!Compiled(isa)) {
+    throw std::invalid_argument(std::string("instruction set ") + IsaName(isa) +
+                                " is not in this build (configured with BSAC_KERNEL_ISAS "
+                                "without it; it runs: " + Supported() + ")");
+  }
   if (!IsaSupported(isa)) {
     throw std::invalid_argument(std::string("instruction set ") + IsaName(isa) +
                                 " is not supported by this CPU (it runs: " + Supported() + ")");

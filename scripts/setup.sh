@@ -12,13 +12,41 @@ BSAC_PACKAGES=(
   openmpi-bin libopenmpi-dev
 )
 
+# CI's sanitizer passes also need clang and its libFuzzer runtime.
+BSAC_CI_PACKAGES=(clang libclang-rt-14-dev)
+
+# The ThreadSanitizer pass (scripts/test.sh): the tests that run threads, and their programs.
+BSAC_TSAN_TARGETS=(pool_test mujoco_handlers_test gemm_test actor_test bsac_test td3_test
+                   ppo_run_test)
+BSAC_TSAN_TESTS='^(Pool\.|MujocoHandlers\.|Gemm\.Concurrent|ActorPresets/.*ForwardSplit|Actor\.ForwardSplit|BsacDeterminism\.|BsacLearner\.ActOnTwoThreads|Td3Learner\.ThreadCount|PpoRun\.TrainsEvaluatesAndResumesExactly)'
+
+# The libFuzzer harnesses (tests/fuzz).
+BSAC_FUZZ_TARGETS=(fuzz_bsn_spec fuzz_run_config fuzz_grid fuzz_checkpoint fuzz_replay_dump
+                   fuzz_rollout)
+
+# The kernels' instruction sets this CPU runs, as a CMake list (BSAC_KERNEL_ISAS).
+bsac_cpu_isas() {
+  local isas=generic flags
+  flags=$(grep -m1 '^flags' /proc/cpuinfo)
+  if [[ " $flags " == *" avx2 "* && " $flags " == *" fma "* ]]; then
+    isas+=";avx2"
+    if [[ " $flags " == *" avx512f "* && " $flags " == *" avx512bw "* &&
+          " $flags " == *" avx512dq "* && " $flags " == *" avx512vl "* ]]; then
+      isas+=";avx512"
+    fi
+  fi
+  echo "$isas"
+}
+
+# bsac_install_packages [packages...]: installs those missing (default: BSAC_PACKAGES).
 bsac_install_packages() {
-  local missing=()
-  for p in "${BSAC_PACKAGES[@]}"; do
+  local missing=() wanted=("$@")
+  [ ${#wanted[@]} -gt 0 ] || wanted=("${BSAC_PACKAGES[@]}")
+  for p in "${wanted[@]}"; do
     dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
   done
   if [ ${#missing[@]} -eq 0 ]; then
-    echo "== all ${#BSAC_PACKAGES[@]} Debian packages present"
+    echo "== all ${#wanted[@]} Debian packages present"
     return
   fi
   echo "== installing ${missing[*]}"
@@ -41,7 +69,8 @@ bsac_build() {
     return 1
   }
   echo "== building $dir with $jobs jobs"
-  cmake --build "$dir" -j "$jobs"
+  # shellcheck disable=SC2086  # BSAC_BUILD_TARGETS: space-separated target names
+  cmake --build "$dir" -j "$jobs" ${BSAC_BUILD_TARGETS:+--target $BSAC_BUILD_TARGETS}
 }
 
 BSAC_ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)

@@ -23,11 +23,29 @@ run_ctest() {
 }
 
 if [ "${CI:-}" = "true" ]; then
-  echo "== sanitizer build (address, undefined)"
+  bsac_install_packages "${BSAC_CI_PACKAGES[@]}"
+  # The sanitizer passes compile the kernels only for the instruction sets this CPU runs: a copy
+  # it cannot run is compiled (and tested, where it runs) by the Release pass alone.
+  isas=$(bsac_cpu_isas)
+  sanitizer_flags=(-DBSAC_WERROR=ON -DBSAC_BUILD_BENCH=OFF -DCMAKE_BUILD_TYPE=None
+                   "-DCMAKE_CXX_FLAGS=-O1 -g1" "-DCMAKE_C_FLAGS=-O1 -g1")
   # -O1 with line tables only: the usual sanitizer setting, and the quickest to compile.
-  bsac_build build-asan -DBSAC_SANITIZE=ON -DBSAC_WERROR=ON -DBSAC_BUILD_BENCH=OFF \
-    -DCMAKE_BUILD_TYPE=None "-DCMAKE_CXX_FLAGS=-O1 -g1" "-DCMAKE_C_FLAGS=-O1 -g1"
+  echo "== sanitizer build (address, undefined; kernels for $isas)"
+  bsac_build build-asan -DBSAC_SANITIZE=ON "-DBSAC_KERNEL_ISAS=$isas" "${sanitizer_flags[@]}"
   run_ctest build-asan -LE no_sanitizer || status=1
+
+  echo "== fuzz build (clang, address, undefined, libFuzzer; portable kernels)"
+  BSAC_BUILD_TARGETS="bsac ${BSAC_FUZZ_TARGETS[*]}" bsac_build build-fuzz \
+    -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++ -DBSAC_SANITIZE=ON -DBSAC_FUZZ=ON \
+    -DBSAC_KERNEL_ISAS=generic "${sanitizer_flags[@]}"
+  # Each harness for 60 s from its committed seed corpus (tests/fuzz).
+  run_ctest build-fuzz -L fuzz || status=1
+
+  echo "== thread sanitizer build (the pool, the sharded learner, the split actor)"
+  BSAC_BUILD_TARGETS="${BSAC_TSAN_TARGETS[*]}" bsac_build build-tsan -DBSAC_TSAN=ON \
+    "-DBSAC_KERNEL_ISAS=$isas" "${sanitizer_flags[@]}"
+  TSAN_OPTIONS="suppressions=$BSAC_ROOT/tests/tsan.supp halt_on_error=1 second_deadlock_stack=1" \
+    run_ctest build-tsan -R "$BSAC_TSAN_TESTS" || status=1
 fi
 
 bsac_build build -DBSAC_WERROR=ON

@@ -42,6 +42,9 @@ add_subdirectory(vecenv)
 add_subdirectory(algo)
 add_subdirectory(io)
 add_subdirectory(engine)
+if(BSAC_FUZZ)
+  add_subdirectory(fuzz)
+endif()
 
 # Debian's interpreter, which sees Debian's python3-numpy and python3-h5py.
 if(EXISTS /usr/bin/python3)

@@ -20,12 +20,20 @@ import h5py
 import numpy as np
 
 
+def text(value):
+    """A string attribute as str: files hold fixed-length UTF-8 (h5py gives bytes), older ones
+    variable-length (str)."""
+    if isinstance(value, (bytes, np.bytes_)):
+        return value.decode("utf-8")
+    return str(value)
+
+
 def deterministic_action(f, obs):
     """Tanh-space action a in [-1, 1]^A of the checkpoint's actor for one observation."""
     actor = f["actor"]
     action = np.zeros(int(actor.attrs["action_size"]))
     for name in actor.attrs["evaluation_order"]:
-        node = actor[name]
+        node = actor[text(name)]
         parents = np.asarray(node["layer0"].attrs["input_action_indices"], dtype=np.int64)
         x = np.concatenate([obs, action[parents]])
         h = np.maximum(node["layer0/weight"][()].astype(np.float64) @ x + node["layer0/bias"][()], 0)
@@ -56,15 +64,15 @@ def main():
     parser.add_argument("--obs", help="comma-separated observation (default: zeros)")
     args = parser.parse_args()
     with h5py.File(args.checkpoint, "r") as f:
-        if f.attrs.get("format") != "bsac-checkpoint" or f.attrs.get("version") != 1:
+        if text(f.attrs.get("format", "")) != "bsac-checkpoint" or f.attrs.get("version") != 1:
             sys.exit(f"{args.checkpoint}: not a bsac-checkpoint of version 1")
         obs_size = int(f["task"].attrs["obs_size"])
         obs = np.zeros(obs_size) if args.obs is None else np.array(
             [float(v) for v in args.obs.split(",")])
         if obs.shape != (obs_size,):
-            sys.exit(f"--obs has {obs.size} values; task {f['task'].attrs['id']} needs {obs_size}")
+            sys.exit(f"--obs has {obs.size} values; task {text(f['task'].attrs['id'])} needs {obs_size}")
         low, high = f["task/action_low"][()], f["task/action_high"][()]
-        if f.attrs.get("algorithm", "bsac") == "ppo":
+        if text(f.attrs.get("algorithm", "bsac")) == "ppo":
             env_action = ppo_env_action(f, obs, low, high)
         else:
             env_action = low + (deterministic_action(f, obs) + 1) / 2 * (high - low)

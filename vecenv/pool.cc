@@ -15,6 +15,7 @@
 #include <mutex>
 #include <stdexcept>
 
+#include "common/tsan.h"
 #include "vecenv/registry.h"
 
 namespace bsac::vecenv {
@@ -44,6 +45,7 @@ struct Pool::Async {
   std::vector<int> ready;                  // [num_batches] rows written per batch
   std::int64_t in_flight = 0;
   std::exception_ptr error;
+  ForkJoin edges;                          // Send -> AsyncStep (results return under mutex)
 };
 
 Pool::Rows::Rows(int rows, int obs_size)
@@ -146,9 +148,15 @@ void Pool::Reset() {
     sync_.episode_return[i] = 0;
     sync_.episode_length[i] = 0;
   };
+  ForkJoin edges;
   threads_->arena.execute([&] {
-    tbb::parallel_for(0, num_envs_, reset);
+    tbb::parallel_for(0, num_envs_, [&](int i) {
+      edges.TaskBegins();
+      reset(i);
+      edges.TaskEnds();
+    });
   });
+  edges.Joined();
   reset_done_ = true;
 }
 
@@ -187,14 +195,18 @@ void Pool::Step(std::span<const float> actions) {
     for (int i = 0; i < num_envs_; ++i) StepEnv(i, act + i * a);
     return;
   }
+  ForkJoin edges;
   threads_->arena.execute([&] {
     tbb::parallel_for(
         tbb::blocked_range<int>(0, num_envs_, grain_),
         [&](const tbb::blocked_range<int>& r) {
+          edges.TaskBegins();
           for (int i = r.begin(); i < r.end(); ++i) StepEnv(i, act + i * a);
+          edges.TaskEnds();
         },
         tbb::simple_partitioner());
   });
+  edges.Joined();
 }
 
 void Pool::Send(std::span<const float> actions, std::span<const int> env_ids) {
@@ -233,6 +245,7 @@ void Pool::Send(std::span<const float> actions, std::span<const int> env_ids) {
     async_->in_flight += static_cast<std::int64_t>(n);
   }
   outstanding_ += static_cast<std::int64_t>(n);
+  async_->edges.Fork();
   for (std::size_t r = 0; r < n; ++r) {
     const int i = env_ids[r];
     async_->arena.enqueue([this, i] { AsyncStep(i); });
@@ -240,6 +253,7 @@ void Pool::Send(std::span<const float> actions, std::span<const int> env_ids) {
 }
 
 void Pool::AsyncStep(int i) {
+  async_->edges.TaskBegins();
   try {
     StepEnv(i, &actions_[i * spec_.action_size]);
   } catch (...) {

@@ -77,6 +77,16 @@ TEST(BsnValidation, EachRuleNamesTheOffendingNode) {
   ExpectError([] { BsnSpec("s", {{"a", {0}, {"a"}}, {"b", {1, 2}, {}}}, 3); }, {"cycle", "a -> a"});
   ExpectError([] { BsnSpec("s", {{"a", {}, {}}, {"b", {0, 1, 2}, {}}}, 3); }, {"'a'", "no action"});
   ExpectError([] { BsnSpec("s", {{"a", {0, -1}, {}}, {"b", {1, 2}, {}}}, 3); }, {"'a'", "negative"});
+  // Names become HDF5 groups, TOML strings and metrics columns (found by fuzz_bsn_spec: a
+  // backslash in a name made the run's bsn.toml unreadable).
+  const std::vector<std::string> bad_names = {"a/b", "a\\b", "a\"b", "has space", "..",
+                                              std::string(65, 'x')};
+  for (const std::string& bad : bad_names) {
+    ExpectError([&] { BsnSpec("s", {{bad, {0}, {}}, {"b", {1, 2}, {}}}, 3); },
+                {"node name", "only letters"});
+  }
+  ExpectError([] { BsnSpec("my spec", {{"a", {0, 1, 2}, {}}}, 3); }, {"the name", "only letters"});
+  EXPECT_NO_THROW(BsnSpec("v1.2_x-y", {{"Node_1.a-b", {0, 1, 2}, {}}}, 3));
 }
 
 TEST(BsnToml, ParsesAndRoundTrips) {

@@ -569,7 +569,7 @@ TEST_F(CheckpointTest, ReplayDumpRestoresTheBufferExactly) {
   for (int steps : {0, 7, 20, 53}) {
     const algo::ReplayBuffer rb = FilledBuffer(steps, 6);
     SaveReplayDump(Path("replay.h5"), rb);
-    const algo::ReplayBuffer back = LoadReplayDump(Path("replay.h5"));
+    const algo::ReplayBuffer back = LoadReplayDump(Path("replay.h5"), rb);
     ASSERT_EQ(back.added(), rb.added());
     ASSERT_EQ(back.size(), rb.size());
     ASSERT_EQ(back.capacity(), rb.capacity());
@@ -623,7 +623,7 @@ TEST_F(CheckpointTest, LargeReplayDumpNeedsNoSecondCopy) {
   EXPECT_LT(growth, rb.MemoryBytes() / 4) << "dumping grew the peak by " << growth << " bytes";
   ASSERT_TRUE(ResetPeak());
   const int64_t before_load = PeakRss();
-  const algo::ReplayBuffer back = LoadReplayDump(Path("big.h5"));
+  const algo::ReplayBuffer back = LoadReplayDump(Path("big.h5"), rb);
   EXPECT_LT(PeakRss() - before_load, rb.MemoryBytes() * 5 / 4);  // the new buffer, little more
   algo::ReplayBatch x, y;
   rb.Sample(256, 1, 2, x);
@@ -641,12 +641,29 @@ TEST_F(CheckpointTest, InconsistentReplayDumpIsRejected) {
     index[0] = rb.final_added() + 5;  // points past every final observation
     f.WriteRows("final_index", io::DType::kInt64, index.data(), 0, 1);
   }
-  ExpectError([&] { LoadReplayDump(Path("replay.h5")); }, "slot 0");
+  ExpectError([&] { LoadReplayDump(Path("replay.h5"), rb); }, "slot 0");
   {
     io::H5File f = io::H5File::Open(Path("replay.h5"), true);
     f.SetInt("/", "added", rb.added() + 1);  // no longer a multiple of the env count
   }
-  ExpectError([&] { LoadReplayDump(Path("replay.h5")); }, "replay");
+  ExpectError([&] { LoadReplayDump(Path("replay.h5"), rb); }, "replay");
+}
+
+// Found by fuzz_replay_dump: a forged capacity allocated what the file claimed (188 GB) before
+// anything was checked against the run.
+TEST_F(CheckpointTest, ReplayDumpOfAnotherGeometryIsRefusedBeforeAllocating) {
+  const algo::ReplayBuffer rb = FilledBuffer(10, 6);  // 30 of 60 slots: not full
+  SaveReplayDump(Path("replay.h5"), rb);
+  {
+    io::H5File f = io::H5File::Open(Path("replay.h5"), true);
+    f.SetInt("/", "capacity", int64_t{1} << 40);  // consistent with the 30 rows stored
+  }
+  ExpectError([&] { LoadReplayDump(Path("replay.h5"), rb); },
+              "capacity 1099511627776 (final");
+  const algo::ReplayBuffer other(rb.capacity() * 2, rb.obs_size(), rb.action_size(),
+                                 rb.num_envs());
+  SaveReplayDump(Path("replay.h5"), rb);
+  ExpectError([&] { LoadReplayDump(Path("replay.h5"), other); }, "the run's buffer has capacity");
 }
 
 }  // namespace

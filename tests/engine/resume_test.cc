@@ -253,6 +253,55 @@ TEST(Resume, DiskFullStopsCleanlyAndResumesOnceSpaceIsBack) {
   EXPECT_EQ(RowKinds(full / "metrics.csv"), RowKinds(whole / "metrics.csv"));
 }
 
+// A run folder that cannot be written (a file system remounted read-only, lost permissions)
+// stops the run as a full disk does: exit 4, the older checkpoint intact, and `bsac resume`
+// continues once the folder is writable. Root ignores permissions, so as root the resumed run
+// is made by the unprivileged user nobody (setpriv), from a copy of the program it can read.
+TEST(Resume, ReadOnlyCheckpointFolderStopsCleanlyAndResumesOnceWritable) {
+  const fs::path whole = Fresh("resume_ro_whole"), run = Fresh("resume_ro");
+  ASSERT_EQ(RunProcess(TrainArgs(whole, 3000)).exit_code, 0);
+  ASSERT_EQ(RunProcess(TrainArgs(run, 2000)).exit_code, 0);
+  std::string config = Read(run / "config.toml");
+  config.replace(config.find("steps = 2000"), 12, "steps = 3000");
+  std::ofstream(run / "config.toml") << config;
+
+  const fs::path bin = Fresh("resume_ro_bin") / "bsac";
+  fs::create_directories(bin.parent_path());
+  fs::copy_file(BsacBinary(), bin);
+  const auto open = fs::perms::all;
+  const auto read_only = fs::perms::owner_read | fs::perms::owner_exec | fs::perms::group_read |
+                         fs::perms::group_exec | fs::perms::others_read | fs::perms::others_exec;
+  fs::permissions(bin.parent_path(), read_only);
+  fs::permissions(run, open);
+  for (const auto& e : fs::recursive_directory_iterator(run)) fs::permissions(e.path(), open);
+  fs::permissions(run / "checkpoints", read_only);
+
+  std::vector<std::string> resume = {bin.string(), "resume", run.string()};
+  if (geteuid() == 0) {
+    resume.insert(resume.begin(),
+                  {"/usr/bin/setpriv", "--reuid=65534", "--regid=65534", "--clear-groups"});
+  }
+  const auto r = RunProcess(resume);
+  fs::permissions(run / "checkpoints", open);
+  EXPECT_EQ(r.exit_code, 4) << r.err << r.out;
+  EXPECT_NE(r.out.find("cannot write the checkpoint of step 3000"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("Permission denied"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("checkpoint-2000.h5, is intact"), std::string::npos) << r.out;
+  std::vector<std::string> names;
+  for (const auto& e : fs::directory_iterator(run / "checkpoints")) {
+    names.push_back(e.path().filename());
+  }
+  std::sort(names.begin(), names.end());
+  EXPECT_EQ(names, (std::vector<std::string>{"best.h5", "checkpoint-1000.h5", "checkpoint-2000.h5",
+                                              "replay-2000.h5"}));
+
+  const auto resumed = RunProcess({BsacBinary(), "resume", run.string()});
+  ASSERT_EQ(resumed.exit_code, 0) << resumed.err << resumed.out;
+  const auto a = FinalParameters(whole), b = FinalParameters(run);
+  ASSERT_EQ(a.size(), b.size());
+  EXPECT_EQ(std::memcmp(a.data(), b.data(), a.size() * sizeof(float)), 0);
+}
+
 // A machine crash can leave the newest checkpoint damaged (a writer's own death cannot: its
 // writes are atomic): resume takes the newest one that reads, and says which it skipped.
 TEST(Resume, SkipsADamagedNewestCheckpoint) {

@@ -122,7 +122,9 @@ TEST(RolloutFile, ReadableByH5py) {
       {python, "-c",
        "import sys, h5py\n"
        "f = h5py.File(sys.argv[1], 'r')\n"
-       "print(f.attrs['format'], f.attrs['version'], f.attrs['env'], f.attrs['seed'],"
+       "# strings are fixed-length UTF-8: h5py gives bytes\n"
+       "print(f.attrs['format'].decode(), f.attrs['version'], f.attrs['env'].decode(),"
+       " f.attrs['seed'],"
        " f.attrs['frame_skip'], f['qpos'].shape, f['next_obs'].dtype, f['episode_step'][:3].tolist())\n",
        path});
   EXPECT_EQ(r.exit_code, 0) << r.err;

@@ -1,0 +1,52 @@
+#!/usr/bin/env bash
+# The learner on a busy machine: update_bench's rows at 1 and 2 threads, on a quiet machine and
+# while another process (in its own session, as another user's job would be) keeps one core
+# busy, alternated ROUNDS times in one run. Prints a table per row and condition with the ratio
+# 2 threads / 1 thread, which on a 2-core machine with one core taken should stay >= 1.
+#   bench/busy_machine.sh BUILD_DIR [ROWS_REGEX] [ROUNDS]
+# Pause other work first (SIGSTOP); unset OPENBLAS_CORETYPE/OPENBLAS_L2_SIZE for this command.
+set -euo pipefail
+build=$1
+rows=${2:-'^Update/(sac|hopper-3p)/Hopper-v2/target-q/batch:256/|^Update/(sac|walker2d-5p)/Walker2d-v2/target-q/batch:256/'}
+rounds=${3:-2}
+bench="$build/bench/update_bench"
+[ -x "$bench" ] || { echo "no $bench (build with -DBSAC_BUILD_BENCH=ON)" >&2; exit 2; }
+out=$(mktemp -d)
+busy=
+trap 'rm -rf "$out"; if [ -n "$busy" ]; then kill "$busy" 2>/dev/null || true; fi' EXIT
+
+run() {  # run <condition> <round>
+  "$bench" --benchmark_filter="$rows" --benchmark_min_time=1 --benchmark_format=csv \
+    2>/dev/null | sed -n '/^name,/,$p' > "$out/$1-$2.csv"
+}
+
+for ((r = 0; r < rounds; r++)); do
+  run quiet "$r"
+  setsid bash -c 'while :; do :; done' &
+  busy=$!
+  sleep 1
+  run busy "$r"
+  kill "$busy"
+  wait "$busy" 2>/dev/null || true
+  busy=
+done
+
+/usr/bin/python3 - "$out" <<'PY'
+import collections, csv, glob, os, re, sys
+rates = collections.defaultdict(list)  # (row, threads, condition) -> updates/s
+for path in glob.glob(os.path.join(sys.argv[1], "*.csv")):
+    condition = os.path.basename(path).split("-")[0]
+    for rec in csv.DictReader(open(path)):
+        m = re.match(r"(.*)/threads:(\d+)", rec["name"])
+        if m and rec.get("updates_per_s"):
+            rates[(m.group(1), int(m.group(2)), condition)].append(float(rec["updates_per_s"]))
+print("| row | condition | 1 thread (updates/s) | 2 threads | 2 / 1 |")
+print("|---|---|---|---|---|")
+for row in sorted({k[0] for k in rates}):
+    for condition in ("quiet", "busy"):
+        one, two = rates.get((row, 1, condition), []), rates.get((row, 2, condition), [])
+        if one and two:
+            m1, m2 = sum(one) / len(one), sum(two) / len(two)
+            print(f"| {row} | {condition} | {m1:.1f} ({min(one):.1f}-{max(one):.1f}) | "
+                  f"{m2:.1f} ({min(two):.1f}-{max(two):.1f}) | {m2 / m1:.2f} |")
+PY

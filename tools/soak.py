@@ -1,0 +1,160 @@
+#!/usr/bin/env python3
+"""Soak test of a long training run: samples its process every interval and judges the trends.
+
+Starts `bsac train ...` (everything after `--`), or watches a running one (--pid with --run),
+and every --interval seconds records resident memory, open file descriptors, threads and the
+run's progress (the newest row of its metrics.csv). After --duration seconds the run gets
+SIGINT (a clean stop with a checkpoint). Then it reports, over the samples after the replay
+buffer is full (--full-after env steps):
+  - resident memory: least-squares slope in MB per hour and the range;
+  - env steps per second between samples: slope in % of the mean per hour;
+  - file descriptors and threads: first and last counts.
+Usage:
+  tools/soak.py --out soak.csv --duration 7200 --full-after 50000 -- \\
+      bsac train --env Hopper-v2 --replay 50000 --steps 10000000 --threads 1 --out /tmp/soak
+  tools/soak.py --out soak.csv --pid 1234 --run /path/to/run --duration 3600
+Exit status 0; the verdict is printed and written to <out>.md. No third-party modules.
+"""
+import argparse
+import csv
+import os
+import signal
+import subprocess
+import sys
+import time
+
+
+def proc_status(pid):
+    fields = {}
+    with open(f"/proc/{pid}/status") as f:
+        for line in f:
+            key, _, value = line.partition(":")
+            fields[key] = value.strip()
+    rss_kb = int(fields["VmRSS"].split()[0])
+    threads = int(fields["Threads"])
+    fds = len(os.listdir(f"/proc/{pid}/fd"))
+    return rss_kb / 1024.0, fds, threads
+
+
+def progress(run):
+    """(step, wall_seconds) of the newest metrics row, or None."""
+    path = os.path.join(run, "metrics.csv")
+    try:
+        with open(path, "rb") as f:
+            f.seek(0, os.SEEK_END)
+            size = f.tell()
+            f.seek(max(0, size - 8192))
+            lines = f.read().decode(errors="replace").strip().splitlines()
+    except OSError:
+        return None
+    for line in reversed(lines):
+        parts = line.split(",")
+        if len(parts) > 2 and parts[0] in ("train", "eval"):
+            try:
+                return int(parts[1]), float(parts[2])
+            except ValueError:
+                continue
+    return None
+
+
+def slope(xs, ys):
+    n = len(xs)
+    if n < 2:
+        return float("nan")
+    mx, my = sum(xs) / n, sum(ys) / n
+    sxx = sum((x - mx) ** 2 for x in xs)
+    return sum((x - mx) * (y - my) for x, y in zip(xs, ys)) / sxx if sxx > 0 else float("nan")
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--out", required=True, help="CSV of the samples (a .md verdict beside it)")
+    ap.add_argument("--interval", type=float, default=60.0, help="seconds between samples")
+    ap.add_argument("--duration", type=float, required=True, help="seconds to watch")
+    ap.add_argument("--full-after", type=int, default=0,
+                    help="env steps after which the replay buffer is full (trends start there)")
+    ap.add_argument("--pid", type=int, help="watch this running process instead of starting one")
+    ap.add_argument("--run", help="its run folder (with --pid; else the command's --out)")
+    ap.add_argument("command", nargs=argparse.REMAINDER, help="-- bsac train ...")
+    a = ap.parse_args()
+    command = a.command[1:] if a.command[:1] == ["--"] else a.command
+
+    child = None
+    if a.pid:
+        pid, run = a.pid, a.run
+        if not run:
+            ap.error("--pid needs --run")
+    else:
+        if not command:
+            ap.error("give a command after --, or --pid")
+        run = command[command.index("--out") + 1] if "--out" in command else None
+        if not run:
+            ap.error("the command needs --out RUN so that its progress can be read")
+        child = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.STDOUT)
+        pid = child.pid
+
+    start = time.time()
+    rows = []
+    with open(a.out, "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["elapsed_s", "rss_mb", "fds", "threads", "step", "run_wall_s"])
+        while time.time() - start < a.duration:
+            if child is not None and child.poll() is not None:
+                break
+            try:
+                rss, fds, threads = proc_status(pid)
+            except (OSError, KeyError):
+                break  # the process is gone
+            p = progress(run) or (0, 0.0)
+            row = [round(time.time() - start, 1), round(rss, 2), fds, threads, p[0], p[1]]
+            rows.append(row)
+            w.writerow(row)
+            f.flush()
+            time.sleep(a.interval)
+    code = None
+    if child is not None:
+        if child.poll() is None:
+            child.send_signal(signal.SIGINT)
+        code = child.wait()
+
+    full = [r for r in rows if r[4] >= a.full_after]
+    lines = [f"# Soak of {run}", "",
+             f"{len(rows)} samples every {a.interval:.0f} s over {rows[-1][0] / 3600:.2f} h"
+             if rows else "no samples", ""]
+    if len(full) >= 3:
+        hours = [r[0] / 3600 for r in full]
+        rss = [r[1] for r in full]
+        rates, rate_t = [], []
+        for prev, cur in zip(full, full[1:]):
+            dt = cur[5] - prev[5]
+            if dt > 0 and cur[4] > prev[4]:
+                rates.append((cur[4] - prev[4]) / dt)
+                rate_t.append(cur[0] / 3600)
+        mean_rate = sum(rates) / len(rates) if rates else float("nan")
+        rate_slope = slope(rate_t, rates) / mean_rate * 100 if rates else float("nan")
+        lines += [
+            f"after the buffer is full (step >= {a.full_after}): {len(full)} samples, "
+            f"{hours[0]:.2f} h to {hours[-1]:.2f} h",
+            "",
+            "| measure | value |",
+            "|---|---|",
+            f"| resident memory | {min(rss):.1f} to {max(rss):.1f} MB, slope "
+            f"{slope(hours, rss):+.2f} MB/h |",
+            f"| env steps/s | mean {mean_rate:.1f}, slope {rate_slope:+.2f} % of the mean per hour |",
+            f"| file descriptors | {full[0][2]} at first, {full[-1][2]} at last, max "
+            f"{max(r[2] for r in full)} |",
+            f"| threads | {full[0][3]} at first, {full[-1][3]} at last |",
+        ]
+    else:
+        lines.append(f"fewer than 3 samples after step {a.full_after}: no trend")
+    if code is not None:
+        lines += ["", f"the run exited with {code} after SIGINT (0: a clean stop)"]
+    text = "\n".join(lines) + "\n"
+    sys.stdout.write(text)
+    with open(os.path.splitext(a.out)[0] + ".md", "w") as f:
+        f.write(text)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
