@@ -21,6 +21,7 @@ int ShardArena::threads() const { return impl_->arena.max_concurrency(); }
 
 void ShardArena::ForEach(int count, const std::function<void(int)>& fn) {
   ForkJoin edges;
+  edges.Spawning();
   impl_->arena.execute([&] {
     tbb::parallel_for(
         tbb::blocked_range<int>(0, count, 1),
@@ -41,6 +42,7 @@ void ShardArena::Ranges(int64_t n, const std::function<void(int64_t, int64_t)>& 
     return;
   }
   ForkJoin edges;
+  edges.Spawning();
   impl_->arena.execute([&] {
     tbb::parallel_for(
         tbb::blocked_range<int64_t>(0, n, kGrain),

@@ -149,12 +149,17 @@ void Pool::Reset() {
     sync_.episode_length[i] = 0;
   };
   ForkJoin edges;
+  edges.Spawning();
   threads_->arena.execute([&] {
-    tbb::parallel_for(0, num_envs_, [&](int i) {
-      edges.TaskBegins();
-      reset(i);
-      edges.TaskEnds();
-    });
+    // The range form: oneTBB copies the body into its task, which a worker may read before the
+    // body's first statement (the index form reads it from this thread's stack).
+    tbb::parallel_for(
+        tbb::blocked_range<int>(0, num_envs_),
+        [&](const tbb::blocked_range<int>& r) {
+          edges.TaskBegins();
+          for (int i = r.begin(); i < r.end(); ++i) reset(i);
+          edges.TaskEnds();
+        });
   });
   edges.Joined();
   reset_done_ = true;
@@ -196,6 +201,7 @@ void Pool::Step(std::span<const float> actions) {
     return;
   }
   ForkJoin edges;
+  edges.Spawning();
   threads_->arena.execute([&] {
     tbb::parallel_for(
         tbb::blocked_range<int>(0, num_envs_, grain_),
@@ -245,15 +251,21 @@ void Pool::Send(std::span<const float> actions, std::span<const int> env_ids) {
     async_->in_flight += static_cast<std::int64_t>(n);
   }
   outstanding_ += static_cast<std::int64_t>(n);
-  async_->edges.Fork();
+  Async* async = async_.get();
+  async->edges.Fork();
+  async->edges.Spawning();
   for (std::size_t r = 0; r < n; ++r) {
     const int i = env_ids[r];
-    async_->arena.enqueue([this, i] { AsyncStep(i); });
+    // The task reads only its captures before TaskBegins orders it after this thread.
+    async->arena.enqueue([this, async, i] {
+      async->edges.TaskBegins();
+      AsyncStep(i);
+    });
   }
+  async->edges.Spawned();
 }
 
 void Pool::AsyncStep(int i) {
-  async_->edges.TaskBegins();
   try {
     StepEnv(i, &actions_[i * spec_.action_size]);
   } catch (...) {
