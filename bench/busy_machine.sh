@@ -7,7 +7,7 @@
 # Pause other work first (SIGSTOP); unset OPENBLAS_CORETYPE/OPENBLAS_L2_SIZE for this command.
 set -euo pipefail
 build=$1
-rows=${2:-'^Update/(sac|hopper-3p)/Hopper-v2/target-q/batch:256/|^Update/(sac|walker2d-5p)/Walker2d-v2/target-q/batch:256/'}
+rows=${2:-'^Update/(sac|hopper-3p)/Hopper/batch:256/|^Update/(sac|walker2d-5p)/Walker2d/batch:256/'}
 rounds=${3:-2}
 bench="$build/bench/update_bench"
 [ -x "$bench" ] || { echo "no $bench (build with -DBSAC_BUILD_BENCH=ON)" >&2; exit 2; }

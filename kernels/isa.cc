@@ -82,6 +82,8 @@ void CheckOpenBlas() {
   }
 }
 
+bool CpuHas(Isa isa);  // the CPU's features alone (below)
+
 const KernelTable& Active() {
   const KernelTable* t = g_table.load(std::memory_order_acquire);
   if (t != nullptr) return *t;
@@ -93,9 +95,9 @@ const KernelTable& Active() {
     isa = ParseIsa(forced);
     if (!IsaSupported(isa)) {
       throw std::invalid_argument(std::string("BSAC_ISA=") + forced +
-                                  (Compiled(isa) ? ": this CPU does not support it"
-                                                 : ": this build has no such kernels "
-                                                   "(BSAC_KERNEL_ISAS)") +
+                                  (CpuHas(isa) ? ": this build has no such kernels "
+                                                 "(BSAC_KERNEL_ISAS)"
+                                               : ": this CPU does not support it") +
                                   " (it runs: " + Supported() +
                                   "); unset BSAC_ISA or choose one of those");
     }
@@ -165,7 +167,7 @@ Isa ActiveIsa() {
 }
 
 void UseIsa(Isa isa) {
-  if (!Compiled(isa)) {
+  if (CpuHas(isa) && !Compiled(isa)) {
     throw std::invalid_argument(std::string("instruction set ") + IsaName(isa) +
                                 " is not in this build (configured with BSAC_KERNEL_ISAS "
                                 "without it; it runs: " + Supported() + ")");
