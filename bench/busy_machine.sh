@@ -7,7 +7,7 @@
 # Pause other work first (SIGSTOP); unset OPENBLAS_CORETYPE/OPENBLAS_L2_SIZE for this command.
 set -euo pipefail
 build=$1
-rows=${2:-'^Update/(sac|hopper-3p)/Hopper/batch:256/|^Update/(sac|walker2d-5p)/Walker2d/batch:256/'}
+rows=${2:-'^Update(Adaptive)?/(sac|hopper-3p)/Hopper/batch:256/|^Update(Adaptive)?/(sac|walker2d-5p)/Walker2d/batch:256/'}
 rounds=${3:-2}
 bench="$build/bench/update_bench"
 [ -x "$bench" ] || { echo "no $bench (build with -DBSAC_BUILD_BENCH=ON)" >&2; exit 2; }
@@ -16,7 +16,7 @@ busy=
 trap 'rm -rf "$out"; if [ -n "$busy" ]; then kill "$busy" 2>/dev/null || true; fi' EXIT
 
 run() {  # run <condition> <round>
-  "$bench" --benchmark_filter="$rows" --benchmark_min_time=1 --benchmark_format=csv \
+  "$bench" --benchmark_filter="$rows" --benchmark_min_time=2 --benchmark_format=csv \
     2>/dev/null | sed -n '/^name,/,$p' > "$out/$1-$2.csv"
 }
 
@@ -40,13 +40,17 @@ for path in glob.glob(os.path.join(sys.argv[1], "*.csv")):
         m = re.match(r"(.*)/threads:(\d+)", rec["name"])
         if m and rec.get("updates_per_s"):
             rates[(m.group(1), int(m.group(2)), condition)].append(float(rec["updates_per_s"]))
-print("| row | condition | 1 thread (updates/s) | 2 threads | 2 / 1 |")
-print("|---|---|---|---|---|")
-for row in sorted({k[0] for k in rates}):
+print("| row | condition | 1 thread (updates/s) | 2 threads | 2 / 1 | adaptive, 2 threads | adaptive / best |")
+print("|---|---|---|---|---|---|---|")
+mean = lambda v: sum(v) / len(v)
+span = lambda v: f"{mean(v):.1f} ({min(v):.1f}-{max(v):.1f})"
+for row in sorted({k[0] for k in rates if k[0].startswith("Update/")}):
     for condition in ("quiet", "busy"):
         one, two = rates.get((row, 1, condition), []), rates.get((row, 2, condition), [])
+        adaptive = rates.get((row.replace("Update/", "UpdateAdaptive/"), 2, condition), [])
         if one and two:
-            m1, m2 = sum(one) / len(one), sum(two) / len(two)
-            print(f"| {row} | {condition} | {m1:.1f} ({min(one):.1f}-{max(one):.1f}) | "
-                  f"{m2:.1f} ({min(two):.1f}-{max(two):.1f}) | {m2 / m1:.2f} |")
+            m1, m2 = mean(one), mean(two)
+            extra = (f" {span(adaptive)} | {mean(adaptive) / max(m1, m2):.2f} |" if adaptive
+                     else " | |")
+            print(f"| {row} | {condition} | {span(one)} | {span(two)} | {m2 / m1:.2f} |{extra}")
 PY

@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "algo/shard_arena.h"
 #include "perf/update_probe.h"
 #include "kernels/fma_peak.h"
 #include "kernels/isa.h"
@@ -47,6 +48,15 @@ void BM_Update(benchmark::State& state, const std::string& preset, Task task,
 }
 
 // The whole actor at batch 1 through BsacLearner::Act (deterministic): acting for one env on
+// BM_Update with the trainer's adaptive arena (algo/shard_arena.h), its period shortened so
+// that it settles within a benchmark's run: on a busy machine it should keep the better of the
+// 1-thread and 2-thread rows (bench/busy_machine.sh).
+void BM_UpdateAdaptive(benchmark::State& state, const std::string& preset, Task task) {
+  algo::ShardArena::SetAdaptiveDefault(true, 1024, 128);
+  BM_Update(state, preset, task, "target-q");
+  algo::ShardArena::SetAdaptiveDefault(false);
+}
+
 // an observation of `env` under way (ActProbe), on a learner of 1 or 2 threads.
 void BM_Act(benchmark::State& state, const std::string& preset, const std::string& env) {
   ActProbe probe(preset, env, static_cast<int>(state.range(0)));
@@ -82,6 +92,14 @@ void RegisterAll() {
     benchmark::RegisterBenchmark(("Update/" + preset + "/" + task.name).c_str(), BM_Update, preset,
                                  task, "target-q")
         ->ArgsProduct({{256, 1024}, {1, 2}})
+        ->ArgNames({"batch", "threads"})
+        ->UseRealTime()
+        ->Unit(benchmark::kMillisecond);
+  }
+  for (const auto& [preset, task] : {rows[0], rows[1], rows[2], rows[3]}) {
+    benchmark::RegisterBenchmark(("UpdateAdaptive/" + preset + "/" + task.name).c_str(),
+                                 BM_UpdateAdaptive, preset, task)
+        ->ArgsProduct({{256}, {2}})
         ->ArgNames({"batch", "threads"})
         ->UseRealTime()
         ->Unit(benchmark::kMillisecond);

@@ -26,6 +26,9 @@ const algo::SettingsTable<EngineSettings>& EngineSettingsTable() {
                {[](const std::string& s) { return !s.empty(); }, "given (the run folder)"})
           .Add("envs", &C::envs, "environments stepped together", InRange(1, 4096))
           .Add("threads", &C::threads, "threads (0: all cores)", AtLeast(0))
+          .Add("adapt_threads", &C::adapt_threads,
+               "let the learner time 1 thread against all of them now and then and use the "
+               "faster (results are the same; helps when other work holds a core)")
           .Add("truncation_as_termination", &C::truncation_as_termination,
                "stop bootstrapping at time limits too (the reference repository's behaviour)")
           .Add("eval_every", &C::eval_every, "env steps between evaluations and checkpoints",

@@ -23,6 +23,7 @@ struct EngineSettings {
   // Collection.
   int envs = 1;                       // E, environments stepped together
   int threads = 0;                    // T, 0: all cores
+  bool adapt_threads = true;          // the learner may use 1 thread when faster (same results)
   bool truncation_as_termination = false;  // the reference repository's behaviour
 
   // Evaluation, checkpoints, output.

@@ -11,6 +11,7 @@
 #include <stdexcept>
 
 #include "algo/registry.h"
+#include "algo/shard_arena.h"
 #include "algo/replay.h"
 #include "engine/checkpoint.h"
 #include "engine/checkpoint_keeper.h"
@@ -145,6 +146,7 @@ Trainer::Trainer(RunConfig config, std::FILE* log, const std::string& structure_
   ctx.action_scale = s_->bounds.half;
   ctx.num_envs = c.envs;
   ctx.threads = c.ResolvedThreads();
+  algo::ShardArena::SetAdaptiveDefault(c.adapt_threads);
   ctx.seed = c.seed;
   ctx.structure_toml = structure_toml;
   ctx.total_steps = c.steps;

@@ -1,4 +1,5 @@
 #include "algo/bsac.h"
+#include "algo/shard_arena.h"
 
 #include <gtest/gtest.h>
 
@@ -217,6 +218,16 @@ TEST(BsacDeterminism, OneAndTwoThreadsAreBitIdentical) {
   const auto one = Train("humanoid-9p", 17, 1, 300, 5);
   const auto two = Train("humanoid-9p", 17, 2, 300, 5);
   EXPECT_TRUE(BitEqual(one, two));
+}
+
+// An adaptive arena (the trainer's default) runs some calls on one thread and some on two;
+// with a 16-call period both happen many times in 300 updates, and nothing changes.
+TEST(BsacDeterminism, AdaptiveThreadCountIsBitIdentical) {
+  const auto one = Train("humanoid-9p", 17, 1, 300, 5);
+  ShardArena::SetAdaptiveDefault(true, 16, 2);
+  const auto adaptive = Train("humanoid-9p", 17, 2, 300, 5);
+  ShardArena::SetAdaptiveDefault(false);
+  EXPECT_TRUE(BitEqual(one, adaptive));
 }
 
 TEST(BsacDeterminism, ValueNetworkVariantOneAndTwoThreadsAreBitIdentical) {

@@ -1,0 +1,73 @@
+#include "algo/shard_arena.h"
+
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <vector>
+
+namespace bsac::algo {
+namespace {
+
+// Feeds the governor a time per call from `seconds(threads)` and returns its choices, one per
+// period.
+std::vector<int> Choices(ThreadGovernor& g, int periods, int64_t period,
+                         double (*seconds)(int threads)) {
+  std::vector<int> out;
+  for (int p = 0; p < periods; ++p) {
+    for (int64_t c = 0; c < period; ++c) g.Record(seconds(g.Next()));
+    out.push_back(g.chosen());
+  }
+  return out;
+}
+
+TEST(ThreadGovernor, ProbesTheOtherCountInTheLastWindowOfEachPeriod) {
+  ThreadGovernor g(2, 16, 2);
+  std::vector<int> next;
+  for (int c = 0; c < 16; ++c) {
+    next.push_back(g.Next());
+    g.Record(1.0);  // equal times: no switch
+  }
+  EXPECT_EQ(next, (std::vector<int>{2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 1, 1}));
+  EXPECT_EQ(g.chosen(), 2);
+}
+
+TEST(ThreadGovernor, KeepsTheFasterCountAndComesBack) {
+  ThreadGovernor g(2, 16, 2);
+  // One thread twice as fast (a busy machine): switches to 1 after the first period, stays.
+  EXPECT_EQ(Choices(g, 3, 16, [](int t) { return t == 1 ? 1.0 : 2.0; }),
+            (std::vector<int>{1, 1, 1}));
+  EXPECT_EQ(g.switches(), 1);
+  // The other process ends: two threads are faster again, and the probe finds it.
+  EXPECT_EQ(Choices(g, 2, 16, [](int t) { return t == 1 ? 2.0 : 1.0; }),
+            (std::vector<int>{2, 2}));
+  EXPECT_EQ(g.switches(), 2);
+  // Within 5%: no switch.
+  EXPECT_EQ(Choices(g, 2, 16, [](int t) { return t == 1 ? 0.97 : 1.0; }),
+            (std::vector<int>{2, 2}));
+}
+
+TEST(ThreadGovernor, OneThreadHasNothingToChoose) {
+  ThreadGovernor g(1, 16, 2);
+  for (int c = 0; c < 40; ++c) {
+    EXPECT_EQ(g.Next(), 1);
+    g.Record(1.0);
+  }
+}
+
+TEST(ShardArena, AdaptiveArenaRunsEveryIndexOnceOnEitherCount) {
+  ShardArena arena(2, true, 8, 2);
+  EXPECT_EQ(arena.threads(), 2);
+  for (int call = 0; call < 40; ++call) {
+    std::vector<std::atomic<int>> hits(7);
+    arena.ForEach(7, [&](int i) { hits[i].fetch_add(1); });
+    for (const auto& h : hits) EXPECT_EQ(h.load(), 1);
+    std::vector<std::atomic<int>> elems(100000);
+    arena.Ranges(100000, [&](int64_t b, int64_t e) {
+      for (int64_t i = b; i < e; ++i) elems[i].fetch_add(1);
+    });
+    for (const auto& h : elems) ASSERT_EQ(h.load(), 1);
+  }
+}
+
+}  // namespace
+}  // namespace bsac::algo
