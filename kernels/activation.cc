@@ -2,8 +2,10 @@
 
 // GCC 12 warns falsely inside its own AVX-512 min/max intrinsics, which Eigen's tanh clamps
 // with (in Eigen's function when not inlined, so the whole file).
+#if defined(__GNUC__) && !defined(__clang__)
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
 #pragma GCC diagnostic ignored "-Wuninitialized"
+#endif
 
 #include <Eigen/Core>
 
