@@ -2,6 +2,7 @@
 #include <toml++/toml.h>
 
 #include <filesystem>
+#include <limits>
 #include <sstream>
 #include <stdexcept>
 
@@ -50,9 +51,17 @@ BsnSpec ParseBsnToml(const std::string& text, int action_size, const std::string
       throw std::invalid_argument(where + " ('" + node.name + "') needs 'actions', a list of indices");
     }
     for (const auto& a : *actions) {
-      const auto v = a.value<int64_t>();
-      if (!v) throw std::invalid_argument(where + " ('" + node.name + "'): actions must be integers");
-      node.actions.push_back(static_cast<int>(*v));
+      // as_integer, not value<int64_t>: toml++ converts a float such as 1e32 with undefined
+      // behaviour (found by fuzz_bsn_spec).
+      const auto* v = a.as_integer();
+      if (v == nullptr) {
+        throw std::invalid_argument(where + " ('" + node.name + "'): actions must be integers");
+      }
+      if (v->get() < std::numeric_limits<int>::min() || v->get() > std::numeric_limits<int>::max()) {
+        throw std::invalid_argument(where + " ('" + node.name + "'): action index " +
+                                    std::to_string(v->get()) + " is out of range");
+      }
+      node.actions.push_back(static_cast<int>(v->get()));
     }
     if (const auto* parents = (*t)["parents"].as_array()) {
       for (const auto& p : *parents) {

@@ -195,14 +195,16 @@ Grid ReadGrid(const std::string& path, const std::string& out) {
     for (const auto& r : *refs) {
       const toml::table* t = r.as_table();
       GridReference ref;
-      if (t == nullptr || !(*t)["env"].value<std::string>() || !(*t)["steps"].value<int64_t>() ||
+      // as_integer: toml++'s value<int64_t> converts a float out of range with undefined
+      // behaviour.
+      if (t == nullptr || !(*t)["env"].value<std::string>() || (*t)["steps"].as_integer() == nullptr ||
           !(*t)["return"].value<double>()) {
         errors.push_back(where + "each [[reference]] needs env (string), steps (integer) and "
                                  "return (number), and may have label");
         continue;
       }
       ref.env = *(*t)["env"].value<std::string>();
-      ref.steps = *(*t)["steps"].value<int64_t>();
+      ref.steps = (*t)["steps"].as_integer()->get();
       ref.value = *(*t)["return"].value<double>();
       ref.label = (*t)["label"].value_or(std::string("published"));
       grid.references.push_back(ref);

@@ -122,6 +122,11 @@ TEST(BsnToml, BadFilesAreClearErrors) {
               {"integers"});
   ExpectError([] { ParseBsnToml("[[node]]\nname = \"a\"\nactions = [0, 1]", 3, "k.toml"); },
               {"action 2", "no node"});
+  // Found by fuzz_bsn_spec: toml++ converted 1.1e32 to an integer with undefined behaviour.
+  ExpectError([] { ParseBsnToml("[[node]]\nname = \"a\"\nactions = [0, 11e31]\n", 3, "f"); },
+              {"actions must be integers"});
+  ExpectError([] { ParseBsnToml("[[node]]\nname = \"a\"\nactions = [4294967296]\n", 3, "f"); },
+              {"action index 4294967296 is out of range"});
 }
 
 TEST(BsnLoad, PresetOrFile) {
