@@ -62,6 +62,16 @@ std::vector<float> FinalParameters(const fs::path& run) {
   return all;
 }
 
+// The file names in a run's checkpoints folder, sorted.
+std::vector<std::string> CheckpointFiles(const fs::path& run) {
+  std::vector<std::string> names;
+  for (const auto& e : fs::directory_iterator(run / "checkpoints")) {
+    names.push_back(e.path().filename());
+  }
+  std::sort(names.begin(), names.end());
+  return names;
+}
+
 // Starts `argv` with output to `log`; returns its pid.
 pid_t Spawn(const std::vector<std::string>& argv, const fs::path& log) {
   posix_spawn_file_actions_t actions;
@@ -235,13 +245,8 @@ TEST(Resume, DiskFullStopsCleanlyAndResumesOnceSpaceIsBack) {
   EXPECT_NE(r.out.find("cannot write the checkpoint of step 3000"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("File too large"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("checkpoint-2000.h5, is intact"), std::string::npos) << r.out;
-  std::vector<std::string> names;
-  for (const auto& e : fs::directory_iterator(full / "checkpoints")) {
-    names.push_back(e.path().filename());
-  }
-  std::sort(names.begin(), names.end());
-  EXPECT_EQ(names, (std::vector<std::string>{"best.h5", "checkpoint-1000.h5", "checkpoint-2000.h5",
-                                              "replay-2000.h5"}));
+  EXPECT_EQ(CheckpointFiles(full), (std::vector<std::string>{"best.h5", "checkpoint-1000.h5",
+                                                            "checkpoint-2000.h5", "replay-2000.h5"}));
 
   const auto resumed = RunProcess({BsacBinary(), "resume", full.string()});
   ASSERT_EQ(resumed.exit_code, 0) << resumed.err << resumed.out;
@@ -287,13 +292,8 @@ TEST(Resume, ReadOnlyCheckpointFolderStopsCleanlyAndResumesOnceWritable) {
   EXPECT_NE(r.out.find("cannot write the checkpoint of step 3000"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("Permission denied"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("checkpoint-2000.h5, is intact"), std::string::npos) << r.out;
-  std::vector<std::string> names;
-  for (const auto& e : fs::directory_iterator(run / "checkpoints")) {
-    names.push_back(e.path().filename());
-  }
-  std::sort(names.begin(), names.end());
-  EXPECT_EQ(names, (std::vector<std::string>{"best.h5", "checkpoint-1000.h5", "checkpoint-2000.h5",
-                                              "replay-2000.h5"}));
+  EXPECT_EQ(CheckpointFiles(run), (std::vector<std::string>{"best.h5", "checkpoint-1000.h5",
+                                                            "checkpoint-2000.h5", "replay-2000.h5"}));
 
   const auto resumed = RunProcess({BsacBinary(), "resume", run.string()});
   ASSERT_EQ(resumed.exit_code, 0) << resumed.err << resumed.out;
