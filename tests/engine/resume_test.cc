@@ -261,7 +261,7 @@ TEST(Resume, DiskFullStopsCleanlyAndResumesOnceSpaceIsBack) {
 // A run folder that cannot be written (a file system remounted read-only, lost permissions)
 // stops the run as a full disk does: exit 4, the older checkpoint intact, and `bsac resume`
 // continues once the folder is writable. Root ignores permissions, so as root the resumed run
-// is made by the unprivileged user nobody (setpriv), from a copy of the program it can read.
+// drops CAP_DAC_OVERRIDE and CAP_DAC_READ_SEARCH (setpriv), wherever the checkout lives.
 TEST(Resume, ReadOnlyCheckpointFolderStopsCleanlyAndResumesOnceWritable) {
   const fs::path whole = Fresh("resume_ro_whole"), run = Fresh("resume_ro");
   ASSERT_EQ(RunProcess(TrainArgs(whole, 3000)).exit_code, 0);
@@ -270,21 +270,15 @@ TEST(Resume, ReadOnlyCheckpointFolderStopsCleanlyAndResumesOnceWritable) {
   config.replace(config.find("steps = 2000"), 12, "steps = 3000");
   std::ofstream(run / "config.toml") << config;
 
-  const fs::path bin = Fresh("resume_ro_bin") / "bsac";
-  fs::create_directories(bin.parent_path());
-  fs::copy_file(BsacBinary(), bin);
   const auto open = fs::perms::all;
   const auto read_only = fs::perms::owner_read | fs::perms::owner_exec | fs::perms::group_read |
                          fs::perms::group_exec | fs::perms::others_read | fs::perms::others_exec;
-  fs::permissions(bin.parent_path(), read_only);
-  fs::permissions(run, open);
-  for (const auto& e : fs::recursive_directory_iterator(run)) fs::permissions(e.path(), open);
   fs::permissions(run / "checkpoints", read_only);
 
-  std::vector<std::string> resume = {bin.string(), "resume", run.string()};
-  if (geteuid() == 0) {
+  std::vector<std::string> resume = {BsacBinary(), "resume", run.string()};
+  if (geteuid() == 0) {  // root without the capabilities that override permission bits
     resume.insert(resume.begin(),
-                  {"/usr/bin/setpriv", "--reuid=65534", "--regid=65534", "--clear-groups"});
+                  {"/usr/bin/setpriv", "--bounding-set=-dac_override,-dac_read_search"});
   }
   const auto r = RunProcess(resume);
   fs::permissions(run / "checkpoints", open);
