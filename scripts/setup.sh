@@ -16,12 +16,9 @@ BSAC_PACKAGES=(
 BSAC_CI_PACKAGES=(clang libclang-rt-14-dev)
 
 # The ThreadSanitizer pass (scripts/test.sh): the tests that run threads, and their programs.
-# Pool.SyncAndAsyncGiveBitIdenticalResults is left out: TSan reports AsyncStep's row write
-# against the caller's read of an earlier batch, which the slot arithmetic says cannot overlap
-# (docs/reliability.md).
 BSAC_TSAN_TARGETS=(pool_test mujoco_handlers_test gemm_test actor_test bsac_test td3_test
                    ppo_run_test)
-BSAC_TSAN_TESTS='^(Pool\.(Thread|Seeds|Autoreset|Divergence|Rejects|Outputs)|MujocoHandlers\.|Gemm\.Concurrent|ActorPresets/.*ForwardSplit|Actor\.ForwardSplit|BsacDeterminism\.|BsacLearner\.ActOnTwoThreads|Td3Learner\.ThreadCount|PpoRun\.TrainsEvaluatesAndResumesExactly)'
+BSAC_TSAN_TESTS='^(Pool\.|MujocoHandlers\.|Gemm\.Concurrent|ActorPresets/.*ForwardSplit|Actor\.ForwardSplit|BsacDeterminism\.|BsacLearner\.ActOnTwoThreads|Td3Learner\.ThreadCount|PpoRun\.TrainsEvaluatesAndResumesExactly)'
 
 # The libFuzzer harnesses (tests/fuzz).
 BSAC_FUZZ_TARGETS=(fuzz_bsn_spec fuzz_run_config fuzz_grid fuzz_checkpoint fuzz_replay_dump

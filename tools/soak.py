@@ -6,8 +6,11 @@ and every --interval seconds records resident memory, open file descriptors, thr
 run's progress (the newest row of its metrics.csv). After --duration seconds the run gets
 SIGINT (a clean stop with a checkpoint). Then it reports, over the samples after the replay
 buffer is full (--full-after env steps):
-  - resident memory: least-squares slope in MB per hour and the range;
-  - env steps per second between samples: slope in % of the mean per hour;
+  - resident memory: the range, the least-squares slope in MB per hour, and the peak of the
+    first and the last third (a leak raises the last third's peak; a transient allocation
+    that is given back does not);
+  - env steps per CPU-second of the process between samples (the run's own speed, whatever
+    else the machine is doing) and per wall second: slope in % of the mean per hour;
   - file descriptors and threads: first and last counts.
 Usage:
   tools/soak.py --out soak.csv --duration 7200 --full-after 50000 -- \\
@@ -34,6 +37,13 @@ def proc_status(pid):
     threads = int(fields["Threads"])
     fds = len(os.listdir(f"/proc/{pid}/fd"))
     return rss_kb / 1024.0, fds, threads
+
+
+def cpu_seconds(pid):
+    """User + system CPU time of the process (all its threads), in seconds."""
+    with open(f"/proc/{pid}/stat") as f:
+        fields = f.read().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
 def progress(run):
@@ -97,16 +107,18 @@ def main():
     rows = []
     with open(a.out, "w", newline="") as f:
         w = csv.writer(f)
-        w.writerow(["elapsed_s", "rss_mb", "fds", "threads", "step", "run_wall_s"])
+        w.writerow(["elapsed_s", "rss_mb", "fds", "threads", "step", "run_wall_s", "cpu_s"])
         while time.time() - start < a.duration:
             if child is not None and child.poll() is not None:
                 break
             try:
                 rss, fds, threads = proc_status(pid)
+                cpu = cpu_seconds(pid)
             except (OSError, KeyError):
                 break  # the process is gone
             p = progress(run) or (0, 0.0)
-            row = [round(time.time() - start, 1), round(rss, 2), fds, threads, p[0], p[1]]
+            row = [round(time.time() - start, 1), round(rss, 2), fds, threads, p[0], p[1],
+                   round(cpu, 2)]
             rows.append(row)
             w.writerow(row)
             f.flush()
@@ -124,14 +136,26 @@ def main():
     if len(full) >= 3:
         hours = [r[0] / 3600 for r in full]
         rss = [r[1] for r in full]
-        rates, rate_t = [], []
+        # Speed between samples: per CPU-second of the process (steps between the samples'
+        # CPU readings) and per wall second of the run (its metrics rows' clock).
+        cpu_rates, wall_rates, rate_t = [], [], []
         for prev, cur in zip(full, full[1:]):
-            dt = cur[5] - prev[5]
-            if dt > 0 and cur[4] > prev[4]:
-                rates.append((cur[4] - prev[4]) / dt)
+            dcpu, dwall, dstep = cur[6] - prev[6], cur[5] - prev[5], cur[4] - prev[4]
+            if dcpu > 0 and dwall > 0 and dstep > 0:
+                cpu_rates.append(dstep / dcpu)
+                wall_rates.append(dstep / dwall)
                 rate_t.append(cur[0] / 3600)
-        mean_rate = sum(rates) / len(rates) if rates else float("nan")
-        rate_slope = slope(rate_t, rates) / mean_rate * 100 if rates else float("nan")
+
+        def trend(rates):
+            if not rates:
+                return "no progress between samples"
+            mean = sum(rates) / len(rates)
+            return (f"mean {mean:.1f}, slope {slope(rate_t, rates) / mean * 100:+.2f} % of the "
+                    f"mean per hour")
+
+        third = max(1, len(full) // 3)
+        first_peak = max(r[1] for r in full[:third])
+        last_peak = max(r[1] for r in full[-third:])
         lines += [
             f"after the buffer is full (step >= {a.full_after}): {len(full)} samples, "
             f"{hours[0]:.2f} h to {hours[-1]:.2f} h",
@@ -140,7 +164,10 @@ def main():
             "|---|---|",
             f"| resident memory | {min(rss):.1f} to {max(rss):.1f} MB, slope "
             f"{slope(hours, rss):+.2f} MB/h |",
-            f"| env steps/s | mean {mean_rate:.1f}, slope {rate_slope:+.2f} % of the mean per hour |",
+            f"| resident memory, peak of the first and the last third | {first_peak:.1f} MB, "
+            f"{last_peak:.1f} MB |",
+            f"| env steps per CPU-second | {trend(cpu_rates)} |",
+            f"| env steps per wall second | {trend(wall_rates)} |",
             f"| file descriptors | {full[0][2]} at first, {full[-1][2]} at last, max "
             f"{max(r[2] for r in full)} |",
             f"| threads | {full[0][3]} at first, {full[-1][3]} at last |",

@@ -273,7 +273,9 @@ void Pool::AsyncStep(int i) {
     if (async_->error == nullptr) async_->error = std::current_exception();
   }
   // Claim the next row in finishing order and copy env i's results there.
-  const std::int64_t slot = async_->next_slot.fetch_add(1, std::memory_order_relaxed);
+  // acq_rel: the claim of a row that an earlier batch used comes after claims by steps sent
+  // after the caller read that batch; the counter carries that order (a release sequence).
+  const std::int64_t slot = async_->next_slot.fetch_add(1, std::memory_order_acq_rel);
   const int batch = static_cast<int>((slot / batch_size_) % num_batches_);
   const std::size_t row = static_cast<std::size_t>(batch) * batch_size_ + slot % batch_size_;
   const std::size_t o = spec_.obs_size;
