@@ -4,7 +4,9 @@
 // Rows: {sac, every paper preset} on its task's sizes (Hopper O=11 A=3, Walker2d O=17 A=6,
 // Humanoid O=376 A=17) x batch {256, 1024} x threads {1, 2}; hidden 2 x 256 everywhere; the
 // V-network variant (UpdateV/) for the paper's presets at batch 256; and Act/: the whole actor
-// at batch 1. The measurement cores are perf/update_probe.h.
+// at batch 1; UpdateShard/: one thread with the default 128-sample shards against one shard of
+// the whole batch (what the fixed shards cost at one thread). The measurement cores are
+// perf/update_probe.h.
 // Counters: updates_per_s, GFLOPS (declared flops of one update / wall time), peak_frac
 // (GFLOPS / the threads-thread FMA peak). The flop count is BsacLearner::UpdateFlopsPerSample
 // (multiply-adds x 2 of every forward and backward pass) x batch.
@@ -29,10 +31,11 @@ struct Task {
 
 double g_peak[3] = {0, 0, 0};  // by thread count
 
-void BM_Update(benchmark::State& state, const std::string& preset, Task task,
-               const std::string& variant) {
+// Arguments batch, threads; shard: the learner's shard size (0: its default).
+void UpdateRow(benchmark::State& state, const std::string& preset, Task task,
+               const std::string& variant, int shard) {
   const int batch = static_cast<int>(state.range(0)), threads = static_cast<int>(state.range(1));
-  UpdateProbe probe(preset, task.obs, task.act, batch, threads, variant);
+  UpdateProbe probe(preset, task.obs, task.act, batch, threads, variant, shard);
   if (const std::string error = probe.Check(); !error.empty()) {
     state.SkipWithError(error.c_str());
     return;
@@ -45,6 +48,16 @@ void BM_Update(benchmark::State& state, const std::string& preset, Task task,
   state.counters["peak_frac"] = benchmark::Counter(
       flops * 1e-9 * state.iterations() / g_peak[threads], benchmark::Counter::kIsRate);
   state.SetLabel(preset + " " + task.name + " " + variant + " " + kernels::BlasCoreName());
+}
+
+void BM_Update(benchmark::State& state, const std::string& preset, Task task,
+               const std::string& variant) {
+  UpdateRow(state, preset, task, variant, 0);
+}
+
+// Arguments batch, threads, shard.
+void BM_UpdateShard(benchmark::State& state, const std::string& preset, Task task) {
+  UpdateRow(state, preset, task, "target-q", static_cast<int>(state.range(2)));
 }
 
 // The whole actor at batch 1 through BsacLearner::Act (deterministic): acting for one env on
@@ -101,6 +114,14 @@ void RegisterAll() {
                                  BM_UpdateAdaptive, preset, task)
         ->ArgsProduct({{256}, {2}})
         ->ArgNames({"batch", "threads"})
+        ->UseRealTime()
+        ->Unit(benchmark::kMillisecond);
+  }
+  for (const auto& [preset, task] : {rows[0], rows[1], rows[2], rows[3], rows[6]}) {
+    benchmark::RegisterBenchmark(("UpdateShard/" + preset + "/" + task.name).c_str(),
+                                 BM_UpdateShard, preset, task)
+        ->ArgsProduct({{256}, {1}, {128, 256}})
+        ->ArgNames({"batch", "threads", "shard"})
         ->UseRealTime()
         ->Unit(benchmark::kMillisecond);
   }

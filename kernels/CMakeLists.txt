@@ -14,11 +14,13 @@
 function(bsac_kernels_library name)
   cmake_parse_arguments(ARG "CHECKED" "" "ISAS" ${ARGN})
   set(dir ${PROJECT_SOURCE_DIR}/kernels)
-  set(BSAC_KERNEL_ISA_SOURCES activation.cc dense.cc fma_peak.cc gemm.cc isa_table.cc loss.cc
-      tanh_gaussian.cc)
+  set(BSAC_KERNEL_ISA_SOURCES activation.cc adam_step.cc dense.cc fma_peak.cc gemm.cc
+      isa_table.cc loss.cc tanh_gaussian.cc)
   set(BSAC_ISA_FLAGS_generic "")
   set(BSAC_ISA_FLAGS_avx2 -march=x86-64-v3 -mtune=znver3)
   set(BSAC_ISA_FLAGS_avx512 -march=x86-64-v4)
+  # Adam's step rounds as PyTorch's does, on every instruction set (no fused multiply-add).
+  set_source_files_properties(${dir}/adam_step.cc PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
   set(objects "")
   foreach(isa ${ARG_ISAS})
     set(copy ${name}_${isa})

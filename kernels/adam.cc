@@ -8,17 +8,10 @@
 namespace bsac::kernels {
 namespace {
 
-// Elements [begin, end) of one step; restrict-qualified so that the loop vectorises. (A template
-// only because Adam::Coefficients is private.)
-template <class Coefficients>
-void AdamRange(float* __restrict params, const float* __restrict grad, float* __restrict m,
-               float* __restrict v, int64_t begin, int64_t end, const Coefficients c) {
-  for (int64_t i = begin; i < end; ++i) {
-    const float g = grad[i];
-    m[i] = c.b1 * m[i] + c.one_minus_b1 * g;
-    v[i] = c.b2 * v[i] + c.one_minus_b2 * g * g;
-    params[i] -= c.step_size * m[i] / (std::sqrt(v[i]) / c.bias2_sqrt + c.eps);
-  }
+// Elements [begin, end) of one step.
+void AdamRange(float* params, const float* grad, float* m, float* v, int64_t begin, int64_t end,
+               const kernel_types::AdamCoefficients& c) {
+  AdamUpdate(params + begin, grad + begin, m + begin, v + begin, end - begin, c);
 }
 
 }  // namespace

@@ -8,7 +8,14 @@
 #include <functional>
 #include <vector>
 
+#include "kernels/types.h"
+
 namespace bsac::kernels {
+
+// The elementwise part of one step over n values (kernels/adam_step.cc, one copy per
+// instruction set): m, v and params updated in place from grad.
+void AdamUpdate(float* params, const float* grad, float* m, float* v, int64_t n,
+                const kernel_types::AdamCoefficients& c);
 
 // Hyperparameters in double, as PyTorch holds them (Python floats): 1 - beta2 is then exactly
 // 0.001 before it is rounded to float, not 1 - 0.999f.
@@ -58,9 +65,7 @@ class Adam {
   void set_step_count(int64_t step) { step_ = step; }
 
  private:
-  struct Coefficients {
-    float b1, one_minus_b1, b2, one_minus_b2, step_size, bias2_sqrt, eps;
-  };
+  using Coefficients = kernel_types::AdamCoefficients;
   // Advances the step count and returns this step's coefficients.
   Coefficients NextCoefficients();
 

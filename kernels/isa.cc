@@ -11,6 +11,7 @@
 #include <thread>
 
 #include "kernels/activation.h"
+#include "kernels/adam.h"
 #include "kernels/dense.h"
 #include "kernels/fma_peak.h"
 #include "kernels/gemm.h"
@@ -279,6 +280,12 @@ void ReluBackward(float* dx, const float* dy, const float* y, int64_t n) {
 void TanhForward(float* y, const float* x, int64_t n) { Active().tanh_forward(y, x, n); }
 void TanhBackward(float* dx, const float* dy, const float* y, int64_t n) {
   Active().tanh_backward(dx, dy, y, n);
+}
+
+// adam.h
+void AdamUpdate(float* params, const float* grad, float* m, float* v, int64_t n,
+                const kernel_types::AdamCoefficients& c) {
+  Active().adam_update(params, grad, m, v, n, c);
 }
 
 // loss.h

@@ -2,6 +2,7 @@
 #include "kernels/isa_table.h"
 
 #include "kernels/activation.h"
+#include "kernels/adam.h"
 #include "kernels/dense.h"
 #include "kernels/fma_peak.h"
 #include "kernels/gemm.h"
@@ -36,6 +37,7 @@ const kernel_dispatch::KernelTable& IsaTable() {
       &ReluBackward,
       &TanhForward,
       &TanhBackward,
+      &AdamUpdate,
       &SquaredErrorSum,
       &MseLoss,
       &PolyakUpdate,

@@ -3,7 +3,7 @@
 // namespace renamed (CMake: kernels=kernels_<isa>), and kernels/isa_table.cc fills this table
 // with that copy's functions; kernels/isa.cc forwards the public functions to the table chosen
 // at start-up. The members follow the public headers (dense.h, gemm.h, tanh_gaussian.h,
-// activation.h, loss.h, fma_peak.h).
+// activation.h, adam.h, loss.h, fma_peak.h).
 #pragma once
 
 #include <cstdint>
@@ -54,6 +54,9 @@ struct KernelTable {
   void (*relu_backward)(float*, const float*, const float*, int64_t);
   void (*tanh_forward)(float*, const float*, int64_t);
   void (*tanh_backward)(float*, const float*, const float*, int64_t);
+  // adam.h
+  void (*adam_update)(float*, const float*, float*, float*, int64_t,
+                      const kernel_types::AdamCoefficients&);
   // loss.h
   double (*squared_error_sum)(float*, const float*, const float*, int64_t, float, double);
   double (*mse_loss)(float*, const float*, const float*, int64_t);

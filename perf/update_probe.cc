@@ -30,12 +30,13 @@ struct UpdateProbe::Impl {
 };
 
 UpdateProbe::UpdateProbe(const std::string& preset, int obs_size, int action_size, int batch,
-                         int threads, const std::string& variant)
+                         int threads, const std::string& variant, int shard_size)
     : impl_(std::make_unique<Impl>()) {
   impl_->batch_size = batch;
   if (variant == "td3" || variant == "ddpg") {
     algo::Td3Config config = variant == "ddpg" ? algo::DdpgDefaults() : algo::Td3Config{};
     config.seed = 1;
+    config.shard_size = shard_size;
     impl_->td3 = std::make_unique<algo::Td3Learner>(algo::MakeBsnPreset(preset, action_size),
                                                     obs_size, std::vector<float>(action_size, 1.0f),
                                                     config, threads);
@@ -43,6 +44,7 @@ UpdateProbe::UpdateProbe(const std::string& preset, int obs_size, int action_siz
     algo::BsacConfig config;
     config.seed = 1;
     config.variant = algo::ParseVariant(variant);
+    config.shard_size = shard_size;
     impl_->learner = std::make_unique<algo::BsacLearner>(
         algo::MakeBsnPreset(preset, action_size), obs_size, std::vector<float>(action_size, 1.0f),
         config, threads);

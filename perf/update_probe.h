@@ -15,9 +15,10 @@ namespace bsac::perf {
 class UpdateProbe {
  public:
   // obs_size, action_size: the task's; preset: a BSN preset name; variant: BSAC's "target-q"
-  // or "v-network", or "td3" / "ddpg" (algo::Td3Learner over the preset's DAG actor).
+  // or "v-network", or "td3" / "ddpg" (algo::Td3Learner over the preset's DAG actor);
+  // shard_size: the learner's (0: its default).
   UpdateProbe(const std::string& preset, int obs_size, int action_size, int batch, int threads,
-              const std::string& variant = "target-q");
+              const std::string& variant = "target-q", int shard_size = 0);
   ~UpdateProbe();
   UpdateProbe(const UpdateProbe&) = delete;
   UpdateProbe& operator=(const UpdateProbe&) = delete;
