@@ -10,6 +10,8 @@
 #include <stdexcept>
 #include <sys/stat.h>
 
+#include "io/h5_file.h"
+
 namespace bsac::engine {
 namespace {
 constexpr const char* kFixedHeader =
@@ -74,18 +76,27 @@ void TruncateMetricsAfter(const std::string& path, int64_t step) {
   }
   in.close();
   if (!dropped) return;
-  const std::string tmp = path + ".tmp";
+  // As the checkpoints: a temporary of this process (RemoveStaleTemporaries knows the name),
+  // synced before the rename and the folder after it, so that a power loss leaves either the
+  // old file or the new one, never an empty one.
+  const std::string tmp = io::TemporaryPath(path);
+  const std::string what = path + ": cannot rewrite it without the rows after step " +
+                           std::to_string(step);
   {
     std::ofstream out(tmp, std::ios::trunc);
     out << text;
     out.flush();
     if (!out) {
       std::remove(tmp.c_str());
-      throw WriteFailure(path + ": cannot rewrite it without the rows after step " +
-                         std::to_string(step));
+      throw WriteFailure(what);
     }
   }
-  std::rename(tmp.c_str(), path.c_str());
+  try {
+    io::CommitRename(tmp, path);
+  } catch (const std::exception& e) {
+    std::remove(tmp.c_str());
+    throw WriteFailure(what + " (" + e.what() + ")");
+  }
 }
 
 void ReadMetrics(const std::string& path, Curve* eval, Curve* train) {

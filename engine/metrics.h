@@ -47,8 +47,9 @@ class MetricsFile {
   size_t columns_ = 0;
 };
 
-// Drops the rows after env step `step` (those a resumed run writes again), atomically; a missing
-// file is left missing.
+// Drops the rows after env step `step` (those a resumed run writes again) and a torn last line,
+// atomically and durably (io::CommitRename); a missing file is left missing, a file with nothing
+// to drop untouched. Throws WriteFailure when the rewrite cannot be written.
 void TruncateMetricsAfter(const std::string& path, int64_t step);
 
 // Parsed columns of a metrics.csv, for plots: rows of one kind, as (step, value).

@@ -4,6 +4,10 @@
 
 #include <filesystem>
 #include <fstream>
+#include <iterator>
+
+#include <sys/stat.h>
+#include <unistd.h>
 
 #include "engine/progress.h"
 
@@ -48,6 +52,75 @@ TEST(MetricsFile, ForeignFileIsRejected) {
   std::ofstream(path) << "a,b,c\n1,2,3\n";
   Curve eval, train;
   EXPECT_THROW(ReadMetrics(path, &eval, &train), std::runtime_error);
+}
+
+// A fresh folder of its own under the test temporary directory.
+std::filesystem::path FreshFolder(const std::string& name) {
+  const std::filesystem::path dir = std::filesystem::path(::testing::TempDir()) / name;
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  return dir;
+}
+
+std::string ReadAll(const std::filesystem::path& path) {
+  std::ifstream in(path);
+  return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
+constexpr const char* kHeader =
+    "kind,step,wall_seconds,episode,return,length,eval_std,eval_min,eval_max,"
+    "updates_per_s,env_steps_per_s\n";
+
+TEST(TruncateMetricsAfter, DropsLaterRowsAndATornLineLeavingNoTemporary) {
+  const auto dir = FreshFolder("truncate_metrics");
+  const auto path = dir / "metrics.csv";
+  const std::string kept = std::string(kHeader) + "train,100,1,1,5,10,0,0,0,1,1\n" +
+                           "eval,200,2,1,6,10,0,6,6,1,1\n";
+  std::ofstream(path) << kept << "train,300,3,2,7,10,0,0,0,1,1\n" << "eval,30";
+  TruncateMetricsAfter(path.string(), 200);
+  EXPECT_EQ(ReadAll(path), kept);
+  int files = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(dir)) {
+    ++files;
+    EXPECT_EQ(entry.path().filename(), "metrics.csv") << "left behind: " << entry.path();
+  }
+  EXPECT_EQ(files, 1);
+}
+
+TEST(TruncateMetricsAfter, LeavesAFileWithNothingToDropAndAMissingFileAlone) {
+  const auto dir = FreshFolder("truncate_metrics_alone");
+  const auto path = dir / "metrics.csv";
+  const std::string text = std::string(kHeader) + "train,100,1,1,5,10,0,0,0,1,1\n";
+  std::ofstream(path) << text;
+  struct stat before {}, after {};
+  ASSERT_EQ(stat(path.c_str(), &before), 0);
+  TruncateMetricsAfter(path.string(), 100);
+  ASSERT_EQ(stat(path.c_str(), &after), 0);
+  EXPECT_EQ(before.st_ino, after.st_ino);  // not rewritten
+  EXPECT_EQ(ReadAll(path), text);
+  TruncateMetricsAfter((dir / "absent.csv").string(), 0);
+  EXPECT_FALSE(std::filesystem::exists(dir / "absent.csv"));
+}
+
+TEST(TruncateMetricsAfter, AFailedRewriteIsAWriteFailureAndKeepsTheFile) {
+  const auto dir = FreshFolder("truncate_metrics_fail");
+  const auto path = dir / "metrics.csv";
+  const std::string text = std::string(kHeader) + "train,100,1,1,5,10,0,0,0,1,1\n" +
+                           "train,300,3,2,7,10,0,0,0,1,1\n";
+  std::ofstream(path) << text;
+  // A folder where the temporary would go: it cannot be opened as a file (root included).
+  const std::string temporary = ".metrics.csv.tmp-" + std::to_string(getpid());
+  std::filesystem::create_directories(dir / temporary / "occupied");
+  try {
+    TruncateMetricsAfter(path.string(), 100);
+    ADD_FAILURE() << "no WriteFailure";
+  } catch (const WriteFailure& e) {
+    EXPECT_NE(std::string(e.what()).find("metrics.csv: cannot rewrite it without the rows after "
+                                         "step 100"),
+              std::string::npos)
+        << e.what();
+  }
+  EXPECT_EQ(ReadAll(path), text);
 }
 
 TEST(Progress, LineHasEveryField) {
