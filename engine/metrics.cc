@@ -23,7 +23,7 @@ MetricsFile::MetricsFile(const std::string& path, const std::vector<std::string>
   struct stat st {};
   const bool fresh = stat(path.c_str(), &st) != 0 || st.st_size == 0;
   file_ = std::fopen(path.c_str(), "a");
-  if (file_ == nullptr) throw std::runtime_error("cannot write metrics file " + path);
+  if (file_ == nullptr) throw WriteFailure(path + ": " + std::strerror(errno));
   if (fresh) {
     std::string header = kFixedHeader;
     for (const auto& c : learner_columns) header += "," + c;

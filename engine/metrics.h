@@ -32,7 +32,8 @@ struct MetricsRow {
 class MetricsFile {
  public:
   // Opens `path` for appending (writing the header when the file is new or empty): the fixed
-  // columns, then `learner_columns` (algo::Learner::MetricColumns), then the two rates.
+  // columns, then `learner_columns` (algo::Learner::MetricColumns), then the two rates. Throws
+  // WriteFailure when it cannot be opened.
   MetricsFile(const std::string& path, const std::vector<std::string>& learner_columns);
   ~MetricsFile();
   MetricsFile(const MetricsFile&) = delete;

@@ -524,8 +524,12 @@ int Trainer::Resume(const std::string& run_dir, std::FILE* log, int threads_over
   }
   // Rows written after the checkpoint (by a run that was killed or could not write its next
   // checkpoint) are written again by this session.
-  TruncateMetricsAfter((dir / "metrics.csv").string(), s.step);
-  t.OpenOutputs();
+  try {
+    TruncateMetricsAfter((dir / "metrics.csv").string(), s.step);
+    t.OpenOutputs();
+  } catch (const WriteFailure& e) {
+    return t.WriteFailed(e.what());  // exit 4, as when a running session cannot write
+  }
   s.progress->Message(fmt::format(
       "bsac: resuming {} from {} at step {} of {}{}", run_dir, *latest, s.step, config.steps,
       replay == nullptr ? " (the checkpoint holds the learner's whole state: the run continues "

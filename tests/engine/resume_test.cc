@@ -296,6 +296,44 @@ TEST(Resume, ReadOnlyCheckpointFolderStopsCleanlyAndResumesOnceWritable) {
   EXPECT_EQ(std::memcmp(a.data(), b.data(), a.size() * sizeof(float)), 0);
 }
 
+// A resume that cannot rewrite metrics.csv (here: rows of a killed session to drop, in a
+// read-only run folder) stops as a running session does: exit 4, nothing changed.
+TEST(Resume, ReadOnlyRunFolderStopsBeforeTouchingTheMetrics) {
+  const fs::path whole = Fresh("resume_ro_run_whole"), run = Fresh("resume_ro_run");
+  ASSERT_EQ(RunProcess(TrainArgs(whole, 3000)).exit_code, 0);
+  ASSERT_EQ(RunProcess(TrainArgs(run, 2000)).exit_code, 0);
+  std::string config = Read(run / "config.toml");
+  config.replace(config.find("steps = 2000"), 12, "steps = 3000");
+  std::ofstream(run / "config.toml") << config;
+  // A row from after the checkpoint, as a killed session leaves it.
+  std::ofstream(run / "metrics.csv", std::ios::app) << "train,2500,1,1,1,1,0,0,0\n";
+  const std::string metrics = Read(run / "metrics.csv");
+
+  const auto read_only = fs::perms::owner_read | fs::perms::owner_exec | fs::perms::group_read |
+                         fs::perms::group_exec | fs::perms::others_read | fs::perms::others_exec;
+  fs::permissions(run, read_only);
+  std::vector<std::string> resume = {BsacBinary(), "resume", run.string()};
+  if (geteuid() == 0) {  // root without the capabilities that override permission bits
+    resume.insert(resume.begin(),
+                  {"/usr/bin/setpriv", "--bounding-set=-dac_override,-dac_read_search"});
+  }
+  const auto r = RunProcess(resume);
+  fs::permissions(run, fs::perms::all);
+  EXPECT_EQ(r.exit_code, 4) << r.err << r.out;
+  EXPECT_NE(r.out.find("metrics.csv: cannot rewrite it without the rows after step 2000"),
+            std::string::npos)
+      << r.out;
+  EXPECT_NE(r.out.find("checkpoint-2000.h5, is intact"), std::string::npos) << r.out;
+  EXPECT_EQ(Read(run / "metrics.csv"), metrics);
+
+  const auto resumed = RunProcess({BsacBinary(), "resume", run.string()});
+  ASSERT_EQ(resumed.exit_code, 0) << resumed.err << resumed.out;
+  EXPECT_EQ(Read(run / "metrics.csv").find("train,2500,1,1,1,1"), std::string::npos);
+  const auto a = FinalParameters(whole), b = FinalParameters(run);
+  ASSERT_EQ(a.size(), b.size());
+  EXPECT_EQ(std::memcmp(a.data(), b.data(), a.size() * sizeof(float)), 0);
+}
+
 // A machine crash can leave the newest checkpoint damaged (a writer's own death cannot: its
 // writes are atomic): resume takes the newest one that reads, and says which it skipped.
 TEST(Resume, SkipsADamagedNewestCheckpoint) {
