@@ -365,10 +365,12 @@ UpdateStats BsacLearner::Update(const ReplayBatch& batch, uint64_t update_index,
 
 int64_t BsacLearner::SplitActWeights() {
   // Within one L2 a whole actor is faster on one core than split; beyond it each core reads its
-  // share from its own L2 (measured: docs/bench-log/).
+  // share from its own L2 (measured: docs/bench-log/). Below 1 MB the forward takes about 12 us
+  // or less, and the split's fork and join cost more than it saves (Zen 3, 512 KB L2: SAC
+  // Humanoid's 668 KB actor took 15.7 us split against 11.9 us whole; bench/README.md).
   static const int64_t floats = [] {
     const long l2 = sysconf(_SC_LEVEL2_CACHE_SIZE);
-    return (l2 > 0 ? int64_t{l2} : int64_t{1} << 20) / 4;
+    return std::max(l2 > 0 ? int64_t{l2} : int64_t{0}, int64_t{1} << 20) / 4;
   }();
   return floats;
 }

@@ -130,13 +130,13 @@ class BsacLearner final : public OffPolicyLearner {
 
   // Actions in tanh space, batch-major action[E x A], for obs[E x O]. Stochastic actions draw
   // their noise from (seed, stream); deterministic ones are tanh(mean). For one env (E = 1) with
-  // more than one thread, an actor whose weights overflow one core's L2 (SplitActWeights)
+  // more than one thread, an actor whose weights overflow one core's L2 and 1 MB (SplitActWeights)
   // runs its forward over the arena's threads (DagActor::ForwardSplit), each core reading its
   // share from its own L2: the same actions, bit for bit.
   void Act(const float* obs, int count, bool deterministic, uint64_t stream,
            float* action) override;
-  // Floats of actor weights from which Act splits: this machine's L2 per core (1 MB if the
-  // system does not say) / 4 bytes.
+  // Floats of actor weights from which Act splits: this machine's L2 per core, at least 1 MB
+  // (also when the system does not say), / 4 bytes.
   static int64_t SplitActWeights();
   // Tasks of the last Act's forward (1: not split).
   int ActTasks() const { return act_plan_.tasks; }
