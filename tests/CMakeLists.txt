@@ -1,7 +1,7 @@
 # GoogleTest suite: tests/<room>/<file>_test.cc tests <room>/<file>.{h,cc}.
 include(GoogleTest)
 
-add_library(test_support STATIC support/numeric.cc support/process.cc)
+add_library(test_support STATIC support/numeric.cc support/process.cc support/reference_file.cc)
 target_include_directories(test_support PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_definitions(test_support PRIVATE BSAC_BINARY="$<TARGET_FILE:bsac>")
 target_link_libraries(test_support PUBLIC GTest::gtest PRIVATE kernels)

@@ -5,11 +5,11 @@
 
 #include <cmath>
 #include <cstring>
-#include <fstream>
 #include <map>
 #include <sstream>
 
 #include "tests/support/numeric.h"
+#include "tests/support/reference_file.h"
 
 namespace bsac::algo {
 namespace {
@@ -26,32 +26,17 @@ struct ReferenceCase {
 };
 
 std::vector<ReferenceCase> ReadReference(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw std::runtime_error("cannot read " + path);
-  std::string header;
-  std::getline(in, header);
-  if (header.find("format: bsac-update-reference v2") == std::string::npos) {
-    throw std::runtime_error(path + ": not a bsac-update-reference v2 file");
-  }
   std::vector<ReferenceCase> cases;
-  std::string word;
-  while (in >> word) {
-    if (word == "#") {
-      std::getline(in, word);
-    } else if (word == "case") {
-      cases.emplace_back();
-      auto& c = cases.back();
-      in >> c.preset >> c.weighting >> c.variant >> c.obs_size >> c.action_size >> c.hidden >> c.batch;
-    } else if (word == "tensor") {
-      std::string name;
-      size_t n;
-      in >> name >> n;
-      std::vector<double> v(n);
-      for (auto& x : v) in >> x;
-      cases.back().tensors[name] = std::move(v);
-    } else if (word != "end") {
-      throw std::runtime_error(path + ": unexpected token " + word);
-    }
+  for (auto& r : bsac::testing::ReadReferenceFile(path, "bsac-update-reference v2", 7)) {
+    ReferenceCase& c = cases.emplace_back();
+    c.preset = r.fields[0];
+    c.weighting = r.fields[1];
+    c.variant = r.fields[2];
+    c.obs_size = std::stoi(r.fields[3]);
+    c.action_size = std::stoi(r.fields[4]);
+    c.hidden = std::stoi(r.fields[5]);
+    c.batch = std::stoi(r.fields[6]);
+    c.tensors = std::move(r.tensors);
   }
   return cases;
 }

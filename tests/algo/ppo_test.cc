@@ -3,7 +3,6 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <fstream>
 #include <map>
 
 #include "algo/mlp.h"
@@ -11,6 +10,7 @@
 #include "algo/running_stats.h"
 #include "kernels/rng.h"
 #include "tests/support/numeric.h"
+#include "tests/support/reference_file.h"
 
 namespace bsac::algo {
 namespace {
@@ -29,29 +29,14 @@ struct Reference {
 
 Reference ReadReference() {
   const std::string path = std::string(BSAC_SOURCE_DIR) + "/tests/algo/ppo_update_reference.txt";
-  std::ifstream in(path);
-  if (!in) throw std::runtime_error("cannot read " + path);
-  std::string header;
-  std::getline(in, header);
-  if (header.find("format: ppo-update-reference v1") == std::string::npos) {
-    throw std::runtime_error(path + ": not a ppo-update-reference v1 file");
-  }
+  auto cases = bsac::testing::ReadReferenceFile(path, "ppo-update-reference v1", 7);
+  if (cases.size() != 1) throw std::runtime_error(path + ": expected one case");
+  const auto& f = cases[0].fields;
   Reference r;
-  std::string word;
-  while (in >> word) {
-    if (word == "case") {
-      in >> r.obs_size >> r.action_size >> r.hidden >> r.envs >> r.steps >> r.epochs >> r.minibatches;
-    } else if (word == "tensor") {
-      std::string name;
-      size_t n = 0;
-      in >> name >> n;
-      std::vector<double> v(n);
-      for (auto& x : v) in >> x;
-      r.tensors[name] = std::move(v);
-    } else if (word != "end") {
-      throw std::runtime_error(path + ": unexpected token " + word);
-    }
-  }
+  int* fields[] = {&r.obs_size, &r.action_size, &r.hidden, &r.envs, &r.steps, &r.epochs,
+                   &r.minibatches};
+  for (size_t i = 0; i < f.size(); ++i) *fields[i] = std::stoi(f[i]);
+  r.tensors = std::move(cases[0].tensors);
   return r;
 }
 

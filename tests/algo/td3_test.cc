@@ -3,13 +3,13 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <fstream>
 #include <map>
 #include <random>
 
 #include "algo/bsn.h"
 #include "algo/registry.h"
 #include "tests/support/numeric.h"
+#include "tests/support/reference_file.h"
 
 namespace bsac::algo {
 namespace {
@@ -26,30 +26,16 @@ struct Case {
 };
 
 std::vector<Case> ReadCases(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw std::runtime_error("cannot read " + path);
-  std::string header;
-  std::getline(in, header);
-  if (header.find("format: td3-update-reference v1") == std::string::npos) {
-    throw std::runtime_error(path + ": not a td3-update-reference v1 file");
-  }
   std::vector<Case> cases;
-  std::string word;
-  while (in >> word) {
-    if (word == "case") {
-      cases.emplace_back();
-      Case& c = cases.back();
-      in >> c.preset >> c.algo >> c.obs_size >> c.action_size >> c.hidden >> c.batch;
-    } else if (word == "tensor") {
-      std::string name;
-      size_t n = 0;
-      in >> name >> n;
-      std::vector<double> v(n);
-      for (auto& x : v) in >> x;
-      cases.back().tensors[name] = std::move(v);
-    } else if (word != "end") {
-      throw std::runtime_error(path + ": unexpected token " + word);
-    }
+  for (auto& r : bsac::testing::ReadReferenceFile(path, "td3-update-reference v1", 6)) {
+    Case& c = cases.emplace_back();
+    c.preset = r.fields[0];
+    c.algo = r.fields[1];
+    c.obs_size = std::stoi(r.fields[2]);
+    c.action_size = std::stoi(r.fields[3]);
+    c.hidden = std::stoi(r.fields[4]);
+    c.batch = std::stoi(r.fields[5]);
+    c.tensors = std::move(r.tensors);
   }
   return cases;
 }
