@@ -1,5 +1,8 @@
 #include "engine/trainer.h"
 
+#if defined(__GLIBC__)
+#include <malloc.h>
+#endif
 #include <fmt/format.h>
 
 #include <chrono>
@@ -423,6 +426,12 @@ void Trainer::Checkpoint() {
     throw WriteFailure(fmt::format("the checkpoint of step {}: {}", s.step, e.what()));
   }
   if (dump) RemoveOtherDumps(s.dir(), dump_path);
+#if defined(__GLIBC__)
+  // The dump and the checkpoint allocate and free HDF5's buffers and deflate's scratch, several
+  // MB below glibc's mmap threshold: hand the freed heap back, so that a long run's resident
+  // memory does not keep the high-water mark of its largest write (docs/reliability.md, soak).
+  malloc_trim(0);
+#endif
   s.progress->Message("checkpoint " + path, 2);
 }
 
