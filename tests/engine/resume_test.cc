@@ -43,6 +43,13 @@ fs::path Fresh(const std::string& name) {
   return dir;
 }
 
+std::string Read(const fs::path& p) {
+  std::ifstream in(p);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
 // Every parameter of a run's latest checkpoint, loaded into a learner.
 std::vector<float> FinalParameters(const fs::path& run) {
   const auto latest = CheckpointKeeper::Latest((run / "checkpoints").string());
@@ -60,6 +67,41 @@ std::vector<float> FinalParameters(const fs::path& run) {
   }
   all.insert(all.end(), learner.log_alpha().begin(), learner.log_alpha().end());
   return all;
+}
+
+// Whether two runs' latest checkpoints hold the same parameters, bit for bit.
+::testing::AssertionResult SameFinalParameters(const fs::path& a_run, const fs::path& b_run) {
+  const auto a = FinalParameters(a_run), b = FinalParameters(b_run);
+  if (a.size() != b.size()) {
+    return ::testing::AssertionFailure() << a.size() << " against " << b.size() << " parameters";
+  }
+  if (std::memcmp(a.data(), b.data(), a.size() * sizeof(float)) != 0) {
+    return ::testing::AssertionFailure() << b_run << " differs from " << a_run;
+  }
+  return ::testing::AssertionSuccess();
+}
+
+// Raises a finished run's planned steps in its config.toml, so that `bsac resume` has work.
+void PlanSteps(const fs::path& run, int from, int to) {
+  std::string config = Read(run / "config.toml");
+  const std::string old = "steps = " + std::to_string(from);
+  ASSERT_NE(config.find(old), std::string::npos) << config;
+  config.replace(config.find(old), old.size(), "steps = " + std::to_string(to));
+  std::ofstream(run / "config.toml") << config;
+}
+
+constexpr fs::perms kReadOnly = fs::perms::owner_read | fs::perms::owner_exec |
+                                fs::perms::group_read | fs::perms::group_exec |
+                                fs::perms::others_read | fs::perms::others_exec;
+
+// `bsac resume run`, as root without the capabilities that override permission bits.
+std::vector<std::string> ResumeHonouringPermissions(const fs::path& run) {
+  std::vector<std::string> resume = {BsacBinary(), "resume", run.string()};
+  if (geteuid() == 0) {
+    resume.insert(resume.begin(),
+                  {"/usr/bin/setpriv", "--bounding-set=-dac_override,-dac_read_search"});
+  }
+  return resume;
 }
 
 // The file names in a run's checkpoints folder, sorted.
@@ -85,13 +127,6 @@ pid_t Spawn(const std::vector<std::string>& argv, const fs::path& log) {
   EXPECT_EQ(posix_spawn(&pid, args[0], &actions, nullptr, args.data(), environ), 0);
   posix_spawn_file_actions_destroy(&actions);
   return pid;
-}
-
-std::string Read(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
 }
 
 // "kind,step" of every line of a metrics.csv: equal for two runs when each row was written once.
@@ -141,9 +176,7 @@ TEST(Resume, SigtermThenResumeEqualsTheUninterruptedRun) {
   const auto resumed = RunProcess({BsacBinary(), "resume", cut.string()});
   ASSERT_EQ(resumed.exit_code, 0) << resumed.err << resumed.out;
   EXPECT_NE(resumed.out.find("continues exactly"), std::string::npos) << resumed.out;
-  const auto a = FinalParameters(whole), b = FinalParameters(cut);
-  ASSERT_EQ(a.size(), b.size());
-  EXPECT_EQ(std::memcmp(a.data(), b.data(), a.size() * sizeof(float)), 0);
+  EXPECT_TRUE(SameFinalParameters(whole, cut));
 }
 
 // A run killed (SIGKILL, power loss) after writing the replay dump of step 2000 but before its
@@ -155,16 +188,12 @@ TEST(Resume, KilledBetweenDumpAndCheckpointResumesExactly) {
   EXPECT_FALSE(fs::exists(whole / "checkpoints" / "replay-1000.h5"));  // removed after 2000's
   ASSERT_EQ(RunProcess(TrainArgs(killed, 1000)).exit_code, 0);
   fs::copy_file(whole / "checkpoints" / "replay-2000.h5", killed / "checkpoints" / "replay-2000.h5");
-  std::string config = Read(killed / "config.toml");
-  config.replace(config.find("steps = 1000"), 12, "steps = 2000");
-  std::ofstream(killed / "config.toml") << config;
+  ASSERT_NO_FATAL_FAILURE(PlanSteps(killed, 1000, 2000));
 
   const auto r = RunProcess({BsacBinary(), "resume", killed.string()});
   ASSERT_EQ(r.exit_code, 0) << r.err << r.out;
   EXPECT_NE(r.out.find("continues exactly"), std::string::npos) << r.out;
-  const auto a = FinalParameters(whole), b = FinalParameters(killed);
-  ASSERT_EQ(a.size(), b.size());
-  EXPECT_EQ(std::memcmp(a.data(), b.data(), a.size() * sizeof(float)), 0);
+  EXPECT_TRUE(SameFinalParameters(whole, killed));
   std::vector<std::string> dumps;
   for (const auto& e : fs::directory_iterator(killed / "checkpoints")) {
     if (e.path().filename().string().rfind("replay", 0) == 0) dumps.push_back(e.path().filename());
@@ -220,9 +249,7 @@ TEST(Resume, SurvivesSigkillAtAnyMoment) {
   }
   ASSERT_TRUE(finished) << Read(log);
   EXPECT_GE(kills, 1) << "the run finished before the first kill; the test proves nothing";
-  const auto a = FinalParameters(whole), b = FinalParameters(run);
-  ASSERT_EQ(a.size(), b.size());
-  EXPECT_EQ(std::memcmp(a.data(), b.data(), a.size() * sizeof(float)), 0) << kills << " kills";
+  EXPECT_TRUE(SameFinalParameters(whole, run)) << kills << " kills";
   for (const auto& e : fs::directory_iterator(run / "checkpoints")) {
     EXPECT_EQ(e.path().filename().string().find(".tmp-"), std::string::npos) << e.path();
   }
@@ -251,9 +278,7 @@ TEST(Resume, DiskFullStopsCleanlyAndResumesOnceSpaceIsBack) {
   const auto resumed = RunProcess({BsacBinary(), "resume", full.string()});
   ASSERT_EQ(resumed.exit_code, 0) << resumed.err << resumed.out;
   EXPECT_NE(resumed.out.find("continues exactly"), std::string::npos) << resumed.out;
-  const auto a = FinalParameters(whole), b = FinalParameters(full);
-  ASSERT_EQ(a.size(), b.size());
-  EXPECT_EQ(std::memcmp(a.data(), b.data(), a.size() * sizeof(float)), 0);
+  EXPECT_TRUE(SameFinalParameters(whole, full));
   // The rows between the checkpoint and the failure were dropped and written again, once.
   EXPECT_EQ(RowKinds(full / "metrics.csv"), RowKinds(whole / "metrics.csv"));
 }
@@ -266,22 +291,11 @@ TEST(Resume, ReadOnlyCheckpointFolderStopsCleanlyAndResumesOnceWritable) {
   const fs::path whole = Fresh("resume_ro_whole"), run = Fresh("resume_ro");
   ASSERT_EQ(RunProcess(TrainArgs(whole, 3000)).exit_code, 0);
   ASSERT_EQ(RunProcess(TrainArgs(run, 2000)).exit_code, 0);
-  std::string config = Read(run / "config.toml");
-  config.replace(config.find("steps = 2000"), 12, "steps = 3000");
-  std::ofstream(run / "config.toml") << config;
+  ASSERT_NO_FATAL_FAILURE(PlanSteps(run, 2000, 3000));
 
-  const auto open = fs::perms::all;
-  const auto read_only = fs::perms::owner_read | fs::perms::owner_exec | fs::perms::group_read |
-                         fs::perms::group_exec | fs::perms::others_read | fs::perms::others_exec;
-  fs::permissions(run / "checkpoints", read_only);
-
-  std::vector<std::string> resume = {BsacBinary(), "resume", run.string()};
-  if (geteuid() == 0) {  // root without the capabilities that override permission bits
-    resume.insert(resume.begin(),
-                  {"/usr/bin/setpriv", "--bounding-set=-dac_override,-dac_read_search"});
-  }
-  const auto r = RunProcess(resume);
-  fs::permissions(run / "checkpoints", open);
+  fs::permissions(run / "checkpoints", kReadOnly);
+  const auto r = RunProcess(ResumeHonouringPermissions(run));
+  fs::permissions(run / "checkpoints", fs::perms::all);
   EXPECT_EQ(r.exit_code, 4) << r.err << r.out;
   EXPECT_NE(r.out.find("cannot write the checkpoint of step 3000"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("Permission denied"), std::string::npos) << r.out;
@@ -291,9 +305,7 @@ TEST(Resume, ReadOnlyCheckpointFolderStopsCleanlyAndResumesOnceWritable) {
 
   const auto resumed = RunProcess({BsacBinary(), "resume", run.string()});
   ASSERT_EQ(resumed.exit_code, 0) << resumed.err << resumed.out;
-  const auto a = FinalParameters(whole), b = FinalParameters(run);
-  ASSERT_EQ(a.size(), b.size());
-  EXPECT_EQ(std::memcmp(a.data(), b.data(), a.size() * sizeof(float)), 0);
+  EXPECT_TRUE(SameFinalParameters(whole, run));
 }
 
 // A resume that cannot rewrite metrics.csv (here: rows of a killed session to drop, in a
@@ -302,22 +314,13 @@ TEST(Resume, ReadOnlyRunFolderStopsBeforeTouchingTheMetrics) {
   const fs::path whole = Fresh("resume_ro_run_whole"), run = Fresh("resume_ro_run");
   ASSERT_EQ(RunProcess(TrainArgs(whole, 3000)).exit_code, 0);
   ASSERT_EQ(RunProcess(TrainArgs(run, 2000)).exit_code, 0);
-  std::string config = Read(run / "config.toml");
-  config.replace(config.find("steps = 2000"), 12, "steps = 3000");
-  std::ofstream(run / "config.toml") << config;
+  ASSERT_NO_FATAL_FAILURE(PlanSteps(run, 2000, 3000));
   // A row from after the checkpoint, as a killed session leaves it.
   std::ofstream(run / "metrics.csv", std::ios::app) << "train,2500,1,1,1,1,0,0,0\n";
   const std::string metrics = Read(run / "metrics.csv");
 
-  const auto read_only = fs::perms::owner_read | fs::perms::owner_exec | fs::perms::group_read |
-                         fs::perms::group_exec | fs::perms::others_read | fs::perms::others_exec;
-  fs::permissions(run, read_only);
-  std::vector<std::string> resume = {BsacBinary(), "resume", run.string()};
-  if (geteuid() == 0) {  // root without the capabilities that override permission bits
-    resume.insert(resume.begin(),
-                  {"/usr/bin/setpriv", "--bounding-set=-dac_override,-dac_read_search"});
-  }
-  const auto r = RunProcess(resume);
+  fs::permissions(run, kReadOnly);
+  const auto r = RunProcess(ResumeHonouringPermissions(run));
   fs::permissions(run, fs::perms::all);
   EXPECT_EQ(r.exit_code, 4) << r.err << r.out;
   EXPECT_NE(r.out.find("metrics.csv: cannot rewrite it without the rows after step 2000"),
@@ -329,9 +332,7 @@ TEST(Resume, ReadOnlyRunFolderStopsBeforeTouchingTheMetrics) {
   const auto resumed = RunProcess({BsacBinary(), "resume", run.string()});
   ASSERT_EQ(resumed.exit_code, 0) << resumed.err << resumed.out;
   EXPECT_EQ(Read(run / "metrics.csv").find("train,2500,1,1,1,1"), std::string::npos);
-  const auto a = FinalParameters(whole), b = FinalParameters(run);
-  ASSERT_EQ(a.size(), b.size());
-  EXPECT_EQ(std::memcmp(a.data(), b.data(), a.size() * sizeof(float)), 0);
+  EXPECT_TRUE(SameFinalParameters(whole, run));
 }
 
 // A machine crash can leave the newest checkpoint damaged (a writer's own death cannot: its
@@ -343,9 +344,7 @@ TEST(Resume, SkipsADamagedNewestCheckpoint) {
   ASSERT_TRUE(fs::exists(newest));
   fs::resize_file(newest, fs::file_size(newest) / 2);
   // Planned steps beyond the end, so that the resumed run has work to do.
-  std::string config = Read(run / "config.toml");
-  config.replace(config.find("steps = 2000"), 12, "steps = 2500");
-  std::ofstream(run / "config.toml") << config;
+  ASSERT_NO_FATAL_FAILURE(PlanSteps(run, 2000, 2500));
   const auto r = RunProcess({BsacBinary(), "resume", run.string()});
   ASSERT_EQ(r.exit_code, 0) << r.err << r.out;
   EXPECT_NE(r.out.find("skipping " + newest.string()), std::string::npos) << r.out;
