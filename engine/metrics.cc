@@ -76,7 +76,8 @@ void TruncateMetricsAfter(const std::string& path, int64_t step) {
   }
   in.close();
   if (!dropped) return;
-  // As the checkpoints: a temporary of this process (RemoveStaleTemporaries knows the name),
+  // As the checkpoints: a temporary of this process (a resume removes a dead writer's with
+  // io::RemoveStaleTemporaries),
   // synced before the rename and the folder after it, so that a power loss leaves either the
   // old file or the new one, never an empty one.
   const std::string tmp = io::TemporaryPath(path);

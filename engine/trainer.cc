@@ -24,6 +24,7 @@
 #include "engine/replay_io.h"
 #include "engine/signals.h"
 #include "engine/trainer_state.h"
+#include "io/h5_file.h"
 #include "vecenv/mujoco_version.h"
 #include "vecenv/pool.h"
 
@@ -534,6 +535,9 @@ int Trainer::Resume(const std::string& run_dir, std::FILE* log, int threads_over
   // Rows written after the checkpoint (by a run that was killed or could not write its next
   // checkpoint) are written again by this session.
   try {
+    // A writer killed while rewriting metrics.csv leaves its temporary in the run folder (the
+    // checkpoints folder's are removed by the CheckpointKeeper).
+    io::RemoveStaleTemporaries(dir.string());
     TruncateMetricsAfter((dir / "metrics.csv").string(), s.step);
     t.OpenOutputs();
   } catch (const WriteFailure& e) {

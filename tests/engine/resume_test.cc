@@ -189,11 +189,19 @@ TEST(Resume, KilledBetweenDumpAndCheckpointResumesExactly) {
   ASSERT_EQ(RunProcess(TrainArgs(killed, 1000)).exit_code, 0);
   fs::copy_file(whole / "checkpoints" / "replay-2000.h5", killed / "checkpoints" / "replay-2000.h5");
   ASSERT_NO_FATAL_FAILURE(PlanSteps(killed, 1000, 2000));
+  // And the temporary of a writer killed while rewriting metrics.csv (a process that has ended).
+  const pid_t ended = fork();
+  if (ended == 0) _exit(0);
+  ASSERT_GT(ended, 0);
+  waitpid(ended, nullptr, 0);
+  const fs::path stale = killed / (".metrics.csv.tmp-" + std::to_string(ended));
+  std::ofstream(stale) << "kind,step\n";
 
   const auto r = RunProcess({BsacBinary(), "resume", killed.string()});
   ASSERT_EQ(r.exit_code, 0) << r.err << r.out;
   EXPECT_NE(r.out.find("continues exactly"), std::string::npos) << r.out;
   EXPECT_TRUE(SameFinalParameters(whole, killed));
+  EXPECT_FALSE(fs::exists(stale));
   std::vector<std::string> dumps;
   for (const auto& e : fs::directory_iterator(killed / "checkpoints")) {
     if (e.path().filename().string().rfind("replay", 0) == 0) dumps.push_back(e.path().filename());
