@@ -173,8 +173,46 @@ void DagActor::SegmentsToJoint(float* joint, const float* seg, int batch) const 
   }
 }
 
-void DagActor::NodeInput(const float* params, int k, const float* seg_action, float* parent_in,
-                         float* z, int b) const {
+void DagActor::PrepareColumns(const float* params, Columns& columns) const {
+  const int h = config_.hidden, rows = spec_.num_nodes() * h;
+  const auto transpose = [](float* wt, const float* w, int n, int k) {
+    for (int i = 0; i < n; ++i) {
+      for (int j = 0; j < k; ++j) wt[int64_t{j} * n + i] = w[int64_t{i} * k + j];
+    }
+  };
+  if (obs_size_ < kernels::kColumnsLeadBelow) {
+    columns.state.resize(size_t(obs_size_) * rows);
+    transpose(columns.state.data(), params + w_state_, rows, obs_size_);
+  } else {
+    columns.state.clear();
+  }
+  columns.parent_at.assign(spec_.num_nodes(), 0);
+  int64_t size = 0;
+  for (int k = 0; k < spec_.num_nodes(); ++k) {
+    columns.parent_at[k] = size;
+    size += WholeLines(size_t(nodes_[order_[k]].parent_size) * h);
+  }
+  columns.parents.resize(size);
+  for (int k = 0; k < spec_.num_nodes(); ++k) {
+    const Node& n = nodes_[order_[k]];
+    if (n.parent_size > 0) {
+      transpose(columns.parents.data() + columns.parent_at[k], params + n.w_parent, h,
+                n.parent_size);
+    }
+  }
+}
+
+const DagActor::Columns* ActColumns::Get(const DagActor& actor,
+                                         const kernels::ParamArena& params) {
+  if (generation_ != params.generation()) {
+    actor.PrepareColumns(params.data(), columns_);
+    generation_ = params.generation();
+  }
+  return &columns_;
+}
+
+void DagActor::NodeInput(const float* params, const Columns* columns, int k,
+                         const float* seg_action, float* parent_in, float* z, int b) const {
   const int h = config_.hidden;
   const Node& n = nodes_[order_[k]];
   if (n.parent_size > 0) {
@@ -182,16 +220,32 @@ void DagActor::NodeInput(const float* params, int k, const float* seg_action, fl
       std::copy_n(seg_action + n.parent_rows[r] * b, b, parent_in + r * b);
     }
     // Z0_n += W_parents,n * (parent actions)
-    kernels::DenseForward(z, params + n.w_parent, nullptr, parent_in, h, n.parent_size, b,
-                          /*accumulate=*/true);
+    if (columns != nullptr && b == 1) {
+      kernels::DenseForwardColumns(z, columns->parents.data() + columns->parent_at[k], h, nullptr,
+                                   parent_in, h, n.parent_size, /*accumulate=*/true);
+    } else {
+      kernels::DenseForward(z, params + n.w_parent, nullptr, parent_in, h, n.parent_size, b,
+                            /*accumulate=*/true);
+    }
   }
   kernels::ReluForward(z, z, int64_t{h} * b);
 }
 
-void DagActor::NodeProject(const float* params, int k, const float* obs, float* z, int b) const {
+void DagActor::ProjectRows(const float* params, const Columns* columns, const float* obs,
+                           float* y, int r0, int r1, int b) const {
+  if (columns != nullptr && b == 1 && !columns->state.empty()) {
+    kernels::DenseForwardColumns(y, columns->state.data() + r0, spec_.num_nodes() * config_.hidden,
+                                 params + b_state_ + r0, obs, r1 - r0, obs_size_);
+    return;
+  }
+  kernels::StateProjectionForward(y, params + w_state_ + int64_t{r0} * obs_size_,
+                                  params + b_state_ + r0, obs, r1 - r0, obs_size_, b);
+}
+
+void DagActor::NodeProject(const float* params, const Columns* columns, int k, const float* obs,
+                           float* z, int b) const {
   const int h = config_.hidden;
-  kernels::StateProjectionForward(z, params + w_state_ + int64_t{k} * h * obs_size_,
-                                  params + b_state_ + int64_t{k} * h, obs, h, obs_size_, b);
+  ProjectRows(params, columns, obs, z, k * h, (k + 1) * h, b);
 }
 
 void DagActor::NodeHidden(const float* params, int k, const float* z, int r0, int r1,
@@ -224,23 +278,22 @@ DagActor::HeadOut DagActor::WorkspaceOut(Workspace& ws) {
   return {ws.head.data(), ws.pre_tanh.data(), ws.seg_action.data(), ws.node_log_prob.data()};
 }
 
-void DagActor::ForwardNode(const float* params, int k, const float* noise, float* parent_in,
-                           Workspace& ws) const {
+void DagActor::ForwardNode(const float* params, const Columns* columns, int k,
+                           const float* noise, float* parent_in, Workspace& ws) const {
   const int h = config_.hidden;
   float* z = ws.h0.data() + int64_t{k} * h * ws.batch;
-  NodeInput(params, k, ws.seg_action.data(), parent_in, z, ws.batch);
+  NodeInput(params, columns, k, ws.seg_action.data(), parent_in, z, ws.batch);
   NodeHidden(params, k, z, 0, h, ws);
   NodeHead(params, k, noise, ws.h1.data(), WorkspaceOut(ws), ws.batch);
 }
 
 // (The nodes of a depth are contiguous in the arena -- Bind checks it -- so one node at a time
 // is the grouped layer's own loop.)
-void DagActor::Forward(const float* params, const float* obs, const float* noise,
-                       Workspace& ws) const {
+void DagActor::Forward(const float* params, const float* obs, const float* noise, Workspace& ws,
+                       const Columns* columns) const {
   const int b = ws.batch, h = config_.hidden, m = spec_.num_nodes();
-  kernels::StateProjectionForward(ws.h0.data(), params + w_state_, params + b_state_, obs, m * h,
-                                  obs_size_, b);
-  for (int k = 0; k < m; ++k) ForwardNode(params, k, noise, ws.parent_in.data(), ws);
+  ProjectRows(params, columns, obs, ws.h0.data(), 0, m * h, b);
+  for (int k = 0; k < m; ++k) ForwardNode(params, columns, k, noise, ws.parent_in.data(), ws);
   SegmentsToJoint(ws.action.data(), ws.seg_action.data(), b);
 }
 
@@ -291,7 +344,8 @@ DagActor::SplitPlan DagActor::PlanSplit(int tasks) const {
 }
 
 void DagActor::ForwardSplit(const float* params, const float* obs, const float* noise,
-                            Workspace& ws, const SplitPlan& plan, const TaskRunner& run) const {
+                            Workspace& ws, const SplitPlan& plan, const TaskRunner& run,
+                            const Columns* columns) const {
   const int b = ws.batch, tasks = plan.tasks, h = config_.hidden, m = spec_.num_nodes();
   const size_t stride = WholeLines(std::max<size_t>(1, max_parent_) * b),
                phases = plan.nodes.size();
@@ -338,7 +392,7 @@ void DagActor::ForwardSplit(const float* params, const float* obs, const float* 
     if (fits) steps[count++] = {Kind::kHead, pending};
   }
   if (!fits || count * tasks > kMaxLists) {  // more steps than the arrays hold: one thread
-    Forward(params, obs, noise, ws);
+    Forward(params, obs, noise, ws, columns);
     return;
   }
   // Rows [r0, r1) of a split hidden layer for task t: 16-row blocks shared out in order.
@@ -369,14 +423,14 @@ void DagActor::ForwardSplit(const float* params, const float* obs, const float* 
       case Kind::kPhase:
         if (step.phase == 0 && !lazy) {
           for (const auto& [r0, r1] : plan.rows[t]) {
-            kernels::StateProjectionForward(ws.h0.data() + int64_t{r0} * b,
-                                            params + w_state_ + int64_t{r0} * obs_size_,
-                                            params + b_state_ + r0, obs, r1 - r0, obs_size_, b);
+            ProjectRows(params, columns, obs, ws.h0.data() + int64_t{r0} * b, r0, r1, b);
           }
         }
         for (int node : plan.nodes[step.phase][t]) {
-          if (lazy) NodeProject(params, node, obs, ws.h0.data() + int64_t{node} * h * b, b);
-          ForwardNode(params, node, noise, parent_in, ws);
+          if (lazy) {
+            NodeProject(params, columns, node, obs, ws.h0.data() + int64_t{node} * h * b, b);
+          }
+          ForwardNode(params, columns, node, noise, parent_in, ws);
         }
         break;
       case Kind::kRows: {
@@ -387,9 +441,9 @@ void DagActor::ForwardSplit(const float* params, const float* obs, const float* 
           std::copy_n(ws.seg_action.data(), a, out.seg_action);  // complete after a barrier
         }
         float* z = ws.split_h0.data() + size_t(t) * h;
-        if (lazy) NodeProject(params, k, obs, z, b);
+        if (lazy) NodeProject(params, columns, k, obs, z, b);
         else std::copy_n(ws.h0.data() + int64_t{k} * h, h, z);  // read, not changed
-        NodeInput(params, k, out.seg_action, parent_in, z, b);
+        NodeInput(params, columns, k, out.seg_action, parent_in, z, b);
         const auto [r0, r1] = rows_of(t);
         if (r0 < r1) NodeHidden(params, k, z, r0, r1, ws);
         break;

@@ -68,10 +68,25 @@ class DagActor {
   // input buffer).
   void PrepareWorkspace(Workspace& ws, int batch, int tasks = 1) const;
 
+  // Batch-1 copies of the weights with few inputs, column-major (kernels::DenseForwardColumns):
+  // the state projection when the observation has fewer than kernels::kColumnsLeadBelow floats
+  // (Hopper, Walker2d; not Humanoid's 376), and every node's parents' part. Row-major, a batch-1
+  // product spends more on summing each short row than on reading it (hopper-3p: a fifth of its
+  // action for 4% of its weights). A forward given them must be given the parameters they were
+  // made from (ActColumns below keeps them current).
+  struct Columns {
+    kernels::AlignedFloats state;    // [O x m*H], or empty
+    kernels::AlignedFloats parents;  // node at evaluation position k: [P x H] from parent_at[k]
+    std::vector<int64_t> parent_at;
+  };
+  void PrepareColumns(const float* params, Columns& columns) const;
+
   // Samples actions for obs[B x O] (batch-major) with noise[A x B] in node-segment layout, or
   // the deterministic action tanh(mean) when noise is null. Leaves ws.action, per-node log-probs
-  // (log-Jacobian of the action scale included) and all intermediates in `ws`.
-  void Forward(const float* params, const float* obs, const float* noise, Workspace& ws) const;
+  // (log-Jacobian of the action scale included) and all intermediates in `ws`. At batch 1,
+  // `columns` (may be null) made from `params` serve the products with few inputs.
+  void Forward(const float* params, const float* obs, const float* noise, Workspace& ws,
+               const Columns* columns = nullptr) const;
 
   // A split of one forward into `tasks` concurrent tasks per phase: phase 0 runs the state
   // projection (rows in multiples of 16) and the depth-0 nodes, each node on the task that
@@ -95,10 +110,11 @@ class DagActor {
   // and computes its rows (multiples of 16), then every task runs the node's head for itself,
   // so the chain waits once per node. With an observation of at most H / 4 floats each node
   // projects its own rows (phase 0 has no projection step, and a single root splits too). The
-  // result equals Forward's bit for bit: every output row is computed by the same kernel on the
-  // same inputs, only maybe by another thread.
+  // result equals Forward's (with the same `columns`) bit for bit: every output row is computed
+  // by the same kernel on the same inputs, only maybe by another thread.
   void ForwardSplit(const float* params, const float* obs, const float* noise, Workspace& ws,
-                    const SplitPlan& plan, const TaskRunner& run) const;
+                    const SplitPlan& plan, const TaskRunner& run,
+                    const Columns* columns = nullptr) const;
 
   // Accumulates parameter gradients into grads (same layout as params) from
   // d_action[A x B] (joint, env order; may be null) and d_log_prob[m x B] (evaluation order;
@@ -152,14 +168,18 @@ class DagActor {
   static HeadOut WorkspaceOut(Workspace& ws);
   // Everything of the node at evaluation position k after its state projection: parents' part
   // of the first layer, hidden layers, head, tanh-Gaussian. parent_in: [max P x B] scratch.
-  void ForwardNode(const float* params, int k, const float* noise, float* parent_in,
-                   Workspace& ws) const;
+  void ForwardNode(const float* params, const Columns* columns, int k, const float* noise,
+                   float* parent_in, Workspace& ws) const;
   // Its parts: z[H x B] = the node's rows of the state projection; z += the parents' part (their
   // actions read from seg_action), then ReLU; rows [r0, r1) of the hidden layer from z into
   // ws.h1; the head and tanh-Gaussian from h1 into `out`.
-  void NodeProject(const float* params, int k, const float* obs, float* z, int b) const;
-  void NodeInput(const float* params, int k, const float* seg_action, float* parent_in, float* z,
-                 int b) const;
+  // (`columns` serve batch 1 where given; ProjectRows: rows [r0, r1) of the state projection.)
+  void ProjectRows(const float* params, const Columns* columns, const float* obs, float* y, int r0,
+                   int r1, int b) const;
+  void NodeProject(const float* params, const Columns* columns, int k, const float* obs, float* z,
+                   int b) const;
+  void NodeInput(const float* params, const Columns* columns, int k, const float* seg_action,
+                 float* parent_in, float* z, int b) const;
   void NodeHidden(const float* params, int k, const float* z, int r0, int r1, Workspace& ws) const;
   void NodeHead(const float* params, int k, const float* noise, const float* h1,
                 const HeadOut& out, int b) const;
@@ -180,6 +200,18 @@ class DagActor {
   std::vector<Depth> depths_;
   int64_t w_state_ = 0, b_state_ = 0;
   int max_parent_ = 0;
+};
+
+// The batch-1 column copies (DagActor::Columns) of one actor's parameters, made again whenever
+// the arena's generation says its values may have changed: an update, a checkpoint load or any
+// other write through a non-const accessor.
+class ActColumns {
+ public:
+  const DagActor::Columns* Get(const DagActor& actor, const kernels::ParamArena& params);
+
+ private:
+  DagActor::Columns columns_;
+  uint64_t generation_ = 0;  // of the arena they were made from (unique to it); 0: none
 };
 
 // A BSN as attributes of the group /bsn (name) and /bsn/nodes/<node> (actions, parents), for

@@ -396,13 +396,17 @@ void BsacLearner::Act(const float* obs, int count, bool deterministic, uint64_t 
   }
   if (!deterministic) kernels::FillNormal(act_noise_.data(), int64_t{a} * count, config_.seed, stream);
   const float* noise = deterministic ? nullptr : act_noise_.data();
+  // Read through a const view: a non-const access would count as a change of the values.
+  const kernels::ParamArena& params = actor_params_;
+  const DagActor::Columns* columns = count == 1 ? act_columns_.Get(actor_, params) : nullptr;
   if (act_plan_.tasks > 1) {
-    actor_.ForwardSplit(actor_params_.data(), obs, noise, act_ws_, act_plan_,
+    actor_.ForwardSplit(params.data(), obs, noise, act_ws_, act_plan_,
                         [this](int tasks, const std::function<void(int)>& fn) {
                           arena_->ForEach(tasks, fn);
-                        });
+                        },
+                        columns);
   } else {
-    actor_.Forward(actor_params_.data(), obs, noise, act_ws_);
+    actor_.Forward(params.data(), obs, noise, act_ws_, columns);
   }
   for (int e = 0; e < count; ++e) {
     for (int d = 0; d < a; ++d) action[int64_t{e} * a + d] = act_ws_.action[int64_t{d} * count + e];

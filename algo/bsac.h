@@ -205,6 +205,7 @@ class BsacLearner final : public OffPolicyLearner {
   DagActor::Workspace act_ws_;
   std::vector<float> act_noise_;
   DagActor::SplitPlan act_plan_;  // batch-1 forward over the arena's threads
+  ActColumns act_columns_;        // batch-1 copies of the actor's few-input weights
   // Collection (num_envs > 0).
   std::unique_ptr<Settings> settings_;
   UpdateStats last_stats_;

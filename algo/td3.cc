@@ -294,7 +294,10 @@ void Td3Learner::Act(const float* obs, int count, bool deterministic, uint64_t s
     actor_.PrepareWorkspace(act_ws_, count);
     act_noise_.assign(size_t(a) * count, 0.0f);
   }
-  actor_.Forward(actor_params_.data(), obs, nullptr, act_ws_);
+  // Read through a const view: a non-const access would count as a change of the values.
+  const kernels::ParamArena& params = actor_params_;
+  actor_.Forward(params.data(), obs, nullptr, act_ws_,
+                 count == 1 ? act_columns_.Get(actor_, params) : nullptr);
   if (!deterministic) kernels::FillNormal(act_noise_.data(), int64_t{a} * count, config_.seed, stream);
   const float sigma = static_cast<float>(config_.exploration_noise);
   for (int e = 0; e < count; ++e) {

@@ -113,6 +113,7 @@ class Td3Learner final : public OffPolicyLearner {
   ShardArena arena_;
   DagActor::Workspace act_ws_;
   std::vector<float> act_noise_;
+  ActColumns act_columns_;  // batch-1 copies of the actor's few-input weights
   std::unique_ptr<Settings> settings_;
   Td3Stats last_;
   void UpdateFromReplay(const ReplayBatch& batch, uint64_t update_index) override {

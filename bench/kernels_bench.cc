@@ -132,6 +132,27 @@ void BM_DenseForward(benchmark::State& state, int n, int k, int batch) {
   Report(state, 2.0 * n * k * batch, batch);
 }
 
+// The same product at batch 1 with the weights column-major (wt = W^T): y[N] = wt^T x + b.
+void BM_DenseForwardColumns(benchmark::State& state, int n, int k) {
+  const auto w = Random(int64_t{n} * k, 1), b = Random(n, 2), x = Random(k, 3);
+  Floats wt(w.size()), y(n), y_ref(n);
+  for (int i = 0; i < n; ++i) {
+    for (int j = 0; j < k; ++j) wt[size_t(j) * n + i] = w[size_t(i) * k + j];
+  }
+  if (FirstRun(g_row)) {
+    DenseForwardColumns(y.data(), wt.data(), n, b.data(), x.data(), n, k);
+    DenseForwardReference(y_ref.data(), w.data(), b.data(), x.data(), n, k, 1);
+    std::string why;
+    if (!Matches(y, y_ref, k, "y", &why)) return state.SkipWithError(why.c_str());
+  }
+  for (auto _ : state) {
+    DenseForwardColumns(y.data(), wt.data(), n, b.data(), x.data(), n, k);
+    benchmark::DoNotOptimize(y.data());
+    benchmark::ClobberMemory();
+  }
+  Report(state, 2.0 * n * k, 1);
+}
+
 // dx[K x B] = W^T dy, dW[N x K] += dy x^T, db += row sums of dy.  Flops 4NKB (2NKB without dx).
 void BM_DenseBackward(benchmark::State& state, int n, int k, int batch, bool with_dx) {
   const auto w = Random(int64_t{n} * k, 1), x = Random(int64_t{k} * batch, 3),
@@ -596,6 +617,14 @@ void RegisterAll() {
       Register(Name("TanhGaussianForward", shape, b), BM_TanhGaussianForward, a, b);
       Register(Name("TanhGaussianBackward", shape, b), BM_TanhGaussianBackward, a, b);
     }
+  }
+  // Batch 1 with few inputs, row-major (DenseForward) against column-major: the parents' actions
+  // (K 1-8 -> 256) and the state projections (K 11, 17 -> 768, 1280), up to where rows lead.
+  for (const auto& [n, k] : std::vector<std::pair<int, int>>{
+           {256, 1}, {256, 2}, {256, 8}, {768, 11}, {1280, 17}, {256, 32}, {256, 48}, {256, 64},
+           {256, 96}, {256, 128}, {256, 256}, {1280, 376}}) {
+    Register(Name("DenseForward", Nk(n, k), 1), BM_DenseForward, n, k, 1);
+    Register(Name("DenseForwardColumns", Nk(n, k), 1), BM_DenseForwardColumns, n, k);
   }
   // Batch-1 acting latency of whole actors. Goals: hopper-3p <= 10 us, humanoid-5p <= 30 us.
   Register("ActorForward/hopper-3p/B1", BM_ActorForward, kHopper3p, 1);

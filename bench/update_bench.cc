@@ -9,7 +9,9 @@
 // perf/update_probe.h.
 // Counters: updates_per_s, GFLOPS (declared flops of one update / wall time), peak_frac
 // (GFLOPS / the threads-thread FMA peak). The flop count is BsacLearner::UpdateFlopsPerSample
-// (multiply-adds x 2 of every forward and backward pass) x batch.
+// (multiply-adds x 2 of every forward and backward pass) x batch. Act/ rows: weight_stream_us
+// (the floor: the actor's weights read once on one thread), floor_ratio (the timed loop over
+// that floor) and paired_ratio (the same ratio from interleaved pairs, ActProbe::FloorRatio).
 #include <benchmark/benchmark.h>
 
 #include <string>
@@ -75,12 +77,15 @@ void BM_Act(benchmark::State& state, const std::string& preset, const std::strin
   ActProbe probe(preset, env, static_cast<int>(state.range(0)));
   for (int i = 0; i < 20; ++i) probe.Act();
   for (auto _ : state) probe.Act();
-  // The floor (reading the weights once on one thread), measured after the timed loop.
+  // The floor (reading the weights once on one thread), measured after the timed loop;
+  // floor_ratio is the timed loop's mean over it, paired_ratio the median of interleaved pairs
+  // (ActProbe::FloorRatio), which the machine's drift between the two measurements leaves.
   const double floor = probe.WeightStreamMicroseconds(0.2);
   state.counters["weight_stream_us"] = floor;
   state.counters["floor_ratio"] = benchmark::Counter(
       1e-6 * floor * static_cast<double>(state.iterations()),
       benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+  state.counters["paired_ratio"] = probe.FloorRatio(0.3);
   state.SetLabel(preset + " " + env);
 }
 

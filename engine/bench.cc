@@ -242,21 +242,26 @@ class Bench {
   void Actor(const std::vector<int>& thread_counts) {
     out_ << "\nActor at batch 1 (deterministic action for one env, median), against reading its "
             "weights once on one thread\n";
-    out_ << fmt::format("  {:<12} {:<12} {:>7} {:>10} {:>9} {:>10} {:>9}\n", "preset", "task",
-                        "threads", "us/action", "weight KB", "floor us", "of floor");
+    out_ << fmt::format("  {:<12} {:<12} {:>7} {:>10} {:>9} {:>10} {:>9} {:>7}\n", "preset",
+                        "task", "threads", "us/action", "weight KB", "floor us", "of floor",
+                        "paired");
     for (const Net& n : Nets()) {
       for (int t : thread_counts) {
         perf::ActProbe probe(n.preset, n.task, t);
         const double us = probe.Microseconds(seconds_ / 2);
         const double floor = probe.WeightStreamMicroseconds(seconds_ / 4);
+        // The same ratio from interleaved pairs (ActProbe::FloorRatio), which the machine's
+        // drift between the two medians above leaves.
+        const double paired = probe.FloorRatio(seconds_ / 4);
         rows_.push_back({"act", n.task, n.preset, 0, t, 1,
                          {{"microseconds", us},
                           {"weight_bytes", static_cast<double>(probe.weight_bytes())},
                           {"weight_stream_microseconds", floor},
-                          {"floor_ratio", us / floor}}});
-        out_ << fmt::format("  {:<12} {:<12} {:>7} {:>10.1f} {:>9.0f} {:>10.1f} {:>9.2f}\n",
-                            n.preset, n.task, t, us, probe.weight_bytes() / 1024.0, floor,
-                            us / floor);
+                          {"floor_ratio", us / floor},
+                          {"paired_floor_ratio", paired}}});
+        out_ << fmt::format(
+            "  {:<12} {:<12} {:>7} {:>10.1f} {:>9.0f} {:>10.1f} {:>9.2f} {:>7.2f}\n", n.preset,
+            n.task, t, us, probe.weight_bytes() / 1024.0, floor, us / floor, paired);
       }
     }
   }

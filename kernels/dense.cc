@@ -3,9 +3,12 @@
 #include <Eigen/Core>
 
 #include <algorithm>
+#include <array>
+#include <utility>
 
 #include "kernels/gemm.h"
 #include "kernels/x86/simd.h"
+#include "kernels/x86/vec.h"
 
 namespace bsac::kernels {
 namespace {
@@ -26,7 +29,64 @@ void InitWithBias(float* y, const float* b, int n, int batch) {
   }
 }
 
+// DenseForwardColumns over outputs [i, i + V * kLanes), V vectors of accumulators.
+template <int V>
+void ColumnBlock(float* y, const float* wt, int ldw, const float* b, const float* x, int k,
+                 bool accumulate, int i) {
+  constexpr int L = vec::kLanes;
+  vec::Vec acc[V];
+  for (int r = 0; r < V; ++r) {
+    acc[r] = accumulate ? vec::Load(y + i + r * L) : vec::Zero();
+    if (b != nullptr) acc[r] = vec::Add(acc[r], vec::Load(b + i + r * L));
+  }
+  for (int j = 0; j < k; ++j) {
+    const vec::Vec xj = vec::Broadcast(x[j]);
+    const float* col = wt + static_cast<ptrdiff_t>(j) * ldw + i;
+    for (int r = 0; r < V; ++r) acc[r] = vec::Fma(vec::Load(col + r * L), xj, acc[r]);
+  }
+  for (int r = 0; r < V; ++r) vec::Store(y + i + r * L, acc[r]);
+}
+
+using ColumnBlockFn = void (*)(float*, const float*, int, const float*, const float*, int, bool,
+                               int);
+template <size_t... I>
+constexpr std::array<ColumnBlockFn, sizeof...(I)> ColumnBlocks(std::index_sequence<I...>) {
+  return {&ColumnBlock<static_cast<int>(I) + 1>...};
+}
+// Entry v - 1 runs v vectors; the widest, kAccumulators, is the main loop's.
+constexpr auto kColumnBlocks = ColumnBlocks(std::make_index_sequence<vec::kAccumulators>());
+
 }  // namespace
+
+void DenseForwardColumns(float* y, const float* wt, int ldw, const float* b, const float* x, int n,
+                         int k, bool accumulate) {
+  constexpr int L = vec::kLanes, kWidest = vec::kAccumulators;
+  int i = 0;
+  for (; i + kWidest * L <= n; i += kWidest * L) {
+    ColumnBlock<kWidest>(y, wt, ldw, b, x, k, accumulate, i);
+  }
+  if (const int vectors = (n - i) / L; vectors > 0) {
+    kColumnBlocks[vectors - 1](y, wt, ldw, b, x, k, accumulate, i);
+    i += vectors * L;
+  }
+  if (i == n) return;
+  // The last n - i < L outputs through one zero-padded vector: the same operations in the same
+  // order as the full vectors, so no output's value depends on where it falls.
+  const int rest = n - i;
+  alignas(64) float lanes[L] = {}, col[L] = {};
+  if (accumulate) std::copy_n(y + i, rest, lanes);
+  vec::Vec acc = vec::Load(lanes);
+  if (b != nullptr) {
+    std::copy_n(b + i, rest, col);
+    acc = vec::Add(acc, vec::Load(col));
+  }
+  for (int j = 0; j < k; ++j) {
+    std::copy_n(wt + static_cast<ptrdiff_t>(j) * ldw + i, rest, col);
+    acc = vec::Fma(vec::Load(col), vec::Broadcast(x[j]), acc);
+  }
+  vec::Store(lanes, acc);
+  std::copy_n(lanes, rest, y + i);
+}
 
 void AddRowSums(float* db, const float* dy, int n, int batch) {
   simd::AddRowSums(db, dy, n, batch);

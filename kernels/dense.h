@@ -37,6 +37,18 @@ void StateProjectionForward(float* y, const float* w, const float* b, const floa
 void StateProjectionBackward(float* dw, float* db, const float* dy, const float* obs, int m,
                              int o, int batch);
 
+// Batch 1 with the weights column-major: y[N] = wt^T x[K] + b[N] (b may be null), or y += with
+// `accumulate`, where input j's weights are wt[j * ldw + i] for output i (ldw >= N): wt is the
+// transpose of DenseForward's w, or a range of its columns. For layers with few inputs
+// (the state projections of Hopper and Walker2d, the parents' actions of a BSN node): row-major,
+// each output's short row costs more to sum across vector lanes than to read, while here every
+// input is one multiply-add over a contiguous run of outputs. Below kColumnsLeadBelow inputs it
+// is the faster batch-1 product (measured: bench/README.md). Each output is computed alone, in
+// input order, so an output's value does not depend on n or on where it falls.
+void DenseForwardColumns(float* y, const float* wt, int ldw, const float* b, const float* x, int n,
+                         int k, bool accumulate = false);
+inline constexpr int kColumnsLeadBelow = 64;
+
 // G independent layers of one shape, stored contiguously: y[G x N x B], w[G x N x K], b[G x N],
 // x[G x K x B]. Equal to G calls of DenseForward / DenseBackward.
 void DenseForwardGrouped(float* y, const float* w, const float* b, const float* x, int groups,

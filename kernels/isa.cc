@@ -210,6 +210,10 @@ void StateProjectionBackward(float* dw, float* db, const float* dy, const float*
                              int o, int batch) {
   Active().state_projection_backward(dw, db, dy, obs, m, o, batch);
 }
+void DenseForwardColumns(float* y, const float* wt, int ldw, const float* b, const float* x, int n,
+                         int k, bool accumulate) {
+  Active().dense_forward_columns(y, wt, ldw, b, x, n, k, accumulate);
+}
 void DenseForwardGrouped(float* y, const float* w, const float* b, const float* x, int groups,
                          int n, int k, int batch) {
   Active().dense_forward_grouped(y, w, b, x, groups, n, k, batch);

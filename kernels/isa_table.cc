@@ -19,6 +19,7 @@ const kernel_dispatch::KernelTable& IsaTable() {
       &DenseBackwardInput,
       &StateProjectionForward,
       &StateProjectionBackward,
+      &DenseForwardColumns,
       &DenseForwardGrouped,
       &DenseBackwardGrouped,
       &AddRowSums,

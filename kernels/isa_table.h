@@ -22,6 +22,8 @@ struct KernelTable {
   void (*state_projection_forward)(float*, const float*, const float*, const float*, int, int,
                                    int);
   void (*state_projection_backward)(float*, float*, const float*, const float*, int, int, int);
+  void (*dense_forward_columns)(float*, const float*, int, const float*, const float*, int, int,
+                                bool);
   void (*dense_forward_grouped)(float*, const float*, const float*, const float*, int, int, int,
                                 int);
   void (*dense_backward_grouped)(float*, float*, float*, const float*, const float*,

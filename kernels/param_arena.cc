@@ -33,9 +33,38 @@ float* AllocateZeroed(int64_t n) {
   return p;
 }
 
+// Generations of every arena come from one counter, so no two arenas share one.
+std::atomic<uint64_t> g_generations{0};
+uint64_t NextGeneration() { return g_generations.fetch_add(1, std::memory_order_relaxed) + 1; }
+
 }  // namespace
 
 void ParamArena::Free::operator()(float* p) const { std::free(p); }
+
+ParamArena::ParamArena() : generation_(NextGeneration()) {}
+
+ParamArena::ParamArena(ParamArena&& other) noexcept
+    : views_(std::move(other.views_)),
+      size_(other.size_),
+      data_(std::move(other.data_)),
+      grad_(std::move(other.grad_)),
+      generation_(NextGeneration()) {
+  other.size_ = 0;
+  other.Touch();
+}
+
+ParamArena& ParamArena::operator=(ParamArena&& other) noexcept {
+  views_ = std::move(other.views_);
+  size_ = other.size_;
+  data_ = std::move(other.data_);
+  grad_ = std::move(other.grad_);
+  other.size_ = 0;
+  Touch();
+  other.Touch();
+  return *this;
+}
+
+void ParamArena::Touch() { generation_.store(NextGeneration(), std::memory_order_relaxed); }
 
 int ParamArena::Add(const std::string& name, std::vector<int> shape) {
   if (allocated()) throw std::logic_error("ParamArena::Add(" + name + ") after Allocate()");
@@ -57,6 +86,7 @@ void ParamArena::Allocate() {
   if (allocated()) throw std::logic_error("ParamArena::Allocate() called twice");
   data_.reset(AllocateZeroed(size_));
   grad_.reset(AllocateZeroed(size_));
+  Touch();
 }
 
 int ParamArena::Find(const std::string& name) const {
@@ -73,6 +103,7 @@ void ParamArena::CopyValuesFrom(const ParamArena& other) {
     throw std::invalid_argument("ParamArena::CopyValuesFrom: layouts differ");
   }
   std::memcpy(data_.get(), other.data_.get(), static_cast<size_t>(size_) * sizeof(float));
+  Touch();
 }
 
 }  // namespace bsac::kernels

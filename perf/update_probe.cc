@@ -169,6 +169,28 @@ double ActProbe::WeightStreamMicroseconds(double seconds) {
                             seconds);
 }
 
+double ActProbe::FloorRatio(double seconds) {
+  const kernels::ParamArena& p = impl_->learner->actor_params();
+  const auto timed = [](const std::function<void()>& call) {
+    const double t0 = Now();
+    for (int i = 0; i < 50; ++i) call();
+    return Now() - t0;
+  };
+  const std::function<void()> act = [this] { Act(); };
+  const std::function<void()> stream = [&p] {
+    g_stream_sink = kernels::StreamSum(p.data(), p.size());
+  };
+  for (int i = 0; i < 20; ++i) act(), stream();
+  std::vector<double> ratios;
+  const double start = Now();
+  do {
+    const double a = timed(act);
+    ratios.push_back(a / timed(stream));
+  } while (Now() - start < seconds);
+  std::nth_element(ratios.begin(), ratios.begin() + ratios.size() / 2, ratios.end());
+  return ratios[ratios.size() / 2];
+}
+
 int64_t ActProbe::weight_bytes() const {
   return impl_->learner->actor_params().size() * static_cast<int64_t>(sizeof(float));
 }

@@ -54,6 +54,11 @@ class ActProbe {
   // thread at the full vector width (kernels::StreamSum over its parameters), warm as the
   // weights are between calls.
   double WeightStreamMicroseconds(double seconds);
+  // A call's time over the floor's, the median over adjacent pairs of batches (50 calls, then 50
+  // weight streams) for at least `seconds`: both halves of a pair see the same machine (clock,
+  // neighbours' load), which drifts between two separate medians by more than the ratio's own
+  // spread (the floor alone moved 1.3x between runs minutes apart on a shared Zen 5).
+  double FloorRatio(double seconds);
   int64_t weight_bytes() const;
 
  private:

@@ -41,6 +41,7 @@ inline Vec Broadcast(float v) { return _mm256_set1_ps(v); }
 inline Vec Load(const float* p) { return _mm256_loadu_ps(p); }
 inline Vec Fma(Vec a, Vec b, Vec c) { return _mm256_fmadd_ps(a, b, c); }
 inline Vec Add(Vec a, Vec b) { return _mm256_add_ps(a, b); }
+inline void Store(float* p, Vec v) { _mm256_storeu_ps(p, v); }
 inline float HorizontalSum(Vec v) {
   alignas(32) float lanes[8];
   _mm256_store_ps(lanes, v);

@@ -21,6 +21,7 @@ inline Vec Broadcast(float v) { return _mm512_set1_ps(v); }
 inline Vec Load(const float* p) { return _mm512_loadu_ps(p); }
 inline Vec Fma(Vec a, Vec b, Vec c) { return _mm512_fmadd_ps(a, b, c); }
 inline Vec Add(Vec a, Vec b) { return _mm512_add_ps(a, b); }
+inline void Store(float* p, Vec v) { _mm512_storeu_ps(p, v); }
 inline float HorizontalSum(Vec v) {
   alignas(64) float lanes[16];
   _mm512_store_ps(lanes, v);

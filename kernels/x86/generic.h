@@ -14,6 +14,8 @@ inline Vec Broadcast(float v) { return _mm_set1_ps(v); }
 inline Vec Load(const float* p) { return _mm_loadu_ps(p); }
 inline Vec Fma(Vec a, Vec b, Vec c) { return _mm_add_ps(_mm_mul_ps(a, b), c); }
 inline Vec Add(Vec a, Vec b) { return _mm_add_ps(a, b); }
+inline void Store(float* p, Vec v) { _mm_storeu_ps(p, v); }
+inline Vec Zero() { return _mm_setzero_ps(); }
 inline float HorizontalSum(Vec v) {
   alignas(16) float lanes[4];
   _mm_store_ps(lanes, v);

@@ -1,7 +1,8 @@
 // The vector layer of the copy being compiled, for code written once over vectors
-// (fma_peak.cc): Vec, kLanes, Broadcast, Load, Fma, Add, HorizontalSum, kVectorNameValue,
-// kAccumulators. The copy's -march (kernels/CMakeLists.txt) decides; this is the one place
-// outside the homes that tells the sets apart.
+// (fma_peak.cc, the column-major batch-1 product of dense.cc): Vec, kLanes, Broadcast, Load,
+// Store, Zero, Fma, Add, HorizontalSum, kVectorNameValue, kAccumulators. The copy's -march
+// (kernels/CMakeLists.txt) decides; this is the one place outside the homes that tells the sets
+// apart.
 #pragma once
 
 #if defined(__AVX512F__)

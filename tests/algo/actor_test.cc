@@ -11,6 +11,7 @@
 #include <utility>
 
 #include "algo/critic.h"
+#include "kernels/dense.h"
 #include "tests/algo/reference_nets.h"
 #include "tests/support/numeric.h"
 
@@ -184,8 +185,64 @@ INSTANTIATE_TEST_SUITE_P(Presets, ActorPresets,
                                            std::make_tuple("humanoid-9p", 17),
                                            std::make_tuple("sac", 4)));
 
-// ForwardSplit with 2 and 3 tasks, on threads and in reverse order, against Forward's `ws`.
-void ExpectSplitEqualsForward(Fixture& f, const DagActor::Workspace& ws, const std::string& what) {
+// At batch 1 the column copies of the few-input weights (the state projection below 64 inputs,
+// the parents' parts) give the per-sample reference's actions and log-probs; from 64 inputs the
+// projection stays row-major and only the parents' parts use them.
+TEST_P(ActorPresets, ForwardWithColumnsMatchesPerSampleReference) {
+  const auto [preset, action_size] = GetParam();
+  for (const int obs_size : {11, 17, 70}) {
+    SCOPED_TRACE(::testing::Message() << "obs " << obs_size);
+    Fixture f(preset, action_size, obs_size, 1, 32);
+    DagActor::Columns columns;
+    f.actor.PrepareColumns(f.arena.data(), columns);
+    EXPECT_EQ(columns.state.empty(), obs_size >= kernels::kColumnsLeadBelow);
+    DagActor::Workspace ws;
+    f.actor.PrepareWorkspace(ws, 1);
+    f.actor.Forward(f.arena.data(), f.obs.data(), f.noise_seg.data(), ws, &columns);
+    const DoubleParams p(f.arena);
+    std::vector<double> act, logp;
+    ReferenceActor(f.actor, p, f.ObsRow(0), f.NoiseRow(0), act, logp);
+    for (int a = 0; a < action_size; ++a) EXPECT_NEAR(ws.action[a], act[a], 1e-5) << "action " << a;
+    for (int i = 0; i < f.actor.spec().num_nodes(); ++i) {
+      const float got = ws.node_log_prob[f.actor.eval_position(i)];
+      EXPECT_NEAR(got, logp[i], 1e-4 * (1 + std::abs(logp[i]))) << "node " << i;
+    }
+  }
+}
+
+// ActColumns makes the copies again after any write through the arena, and only then.
+TEST(ActColumns, FollowTheArenaThroughWrites) {
+  Fixture f("hopper-3p", 3, 11, 1, 16);
+  const kernels::ParamArena& read = f.arena;
+  ActColumns cache;
+  const DagActor::Columns* columns = cache.Get(f.actor, read);
+  DagActor::Columns fresh;
+  f.actor.PrepareColumns(read.data(), fresh);
+  EXPECT_EQ(columns->state, fresh.state);
+  EXPECT_EQ(columns->parents, fresh.parents);
+  // A write through data(): a changed state weight and parents' weight show in the next Get.
+  const int w_state = read.Find("actor/state_projection/weight"),
+            w_parent = read.Find("actor/knee/layer0_parents/weight");
+  f.arena.data()[read.views()[w_state].offset + 1] = 0.5f;  // row 0, input 1
+  f.arena.Param(w_parent)[2] = -0.25f;                        // row 2 of knee's parents
+  columns = cache.Get(f.actor, read);
+  f.actor.PrepareColumns(read.data(), fresh);
+  EXPECT_EQ(columns->state, fresh.state);
+  EXPECT_EQ(columns->parents, fresh.parents);
+  EXPECT_EQ(columns->state[int64_t{1} * 3 * 16 + 0], 0.5f);  // input 1, row 0
+  // Reading alone does not make them again: a write that bypasses the arena's accessors (which
+  // its contract forbids) stays unseen, so Get kept the copies.
+  float* raw = f.arena.data();
+  const DagActor::Columns* before = cache.Get(f.actor, read);
+  raw[read.views()[w_state].offset + 1] = 0.75f;
+  EXPECT_EQ(cache.Get(f.actor, read)->state[int64_t{1} * 3 * 16], 0.5f);
+  EXPECT_EQ(cache.Get(f.actor, read), before);
+}
+
+// ForwardSplit with 2 and 3 tasks, on threads and in reverse order, against Forward's `ws`
+// (both with `columns`, which may be null).
+void ExpectSplitEqualsForward(Fixture& f, const DagActor::Workspace& ws, const std::string& what,
+                              const DagActor::Columns* columns = nullptr) {
   const DagActor::TaskRunner threads = [](int tasks, const std::function<void(int)>& fn) {
     std::vector<std::thread> pool;
     for (int t = 0; t < tasks; ++t) pool.emplace_back(fn, t);
@@ -199,7 +256,7 @@ void ExpectSplitEqualsForward(Fixture& f, const DagActor::Workspace& ws, const s
       DagActor::Workspace split;
       f.actor.PrepareWorkspace(split, f.batch, tasks);
       f.actor.ForwardSplit(f.arena.data(), f.obs.data(), f.noise_seg.data(), split,
-                           f.actor.PlanSplit(tasks), *run);
+                           f.actor.PlanSplit(tasks), *run, columns);
       EXPECT_EQ(split.action, ws.action) << what << " tasks " << tasks;
       EXPECT_EQ(split.node_log_prob, ws.node_log_prob) << what << " tasks " << tasks;
       EXPECT_EQ(split.h1, ws.h1) << what << " tasks " << tasks;
@@ -228,6 +285,11 @@ TEST_P(ActorPresets, ForwardSplitEqualsForwardBitForBit) {
     f.actor.PrepareWorkspace(ws, batch);
     f.actor.Forward(f.arena.data(), f.obs.data(), f.noise_seg.data(), ws);
     ExpectSplitEqualsForward(f, ws, preset);
+    // With the batch-1 column copies (ignored at batch 3).
+    DagActor::Columns columns;
+    f.actor.PrepareColumns(f.arena.data(), columns);
+    f.actor.Forward(f.arena.data(), f.obs.data(), f.noise_seg.data(), ws, &columns);
+    ExpectSplitEqualsForward(f, ws, std::string(preset) + " with columns", &columns);
     DagActor::Workspace small;
     f.actor.PrepareWorkspace(small, batch, 1);
     const DagActor::TaskRunner reversed = [](int tasks, const std::function<void(int)>& fn) {
@@ -255,6 +317,10 @@ TEST(Actor, ForwardSplitJoinAfterAWideDepthEqualsForward) {
     f.actor.PrepareWorkspace(ws, 1);
     f.actor.Forward(f.arena.data(), f.obs.data(), f.noise_seg.data(), ws);
     ExpectSplitEqualsForward(f, ws, "diamond");
+    DagActor::Columns columns;
+    f.actor.PrepareColumns(f.arena.data(), columns);
+    f.actor.Forward(f.arena.data(), f.obs.data(), f.noise_seg.data(), ws, &columns);
+    ExpectSplitEqualsForward(f, ws, "diamond with columns", &columns);
   }
 }
 

@@ -4,6 +4,8 @@
 
 #include <cmath>
 #include <tuple>
+#include <utility>
+#include <vector>
 
 #include "kernels/activation.h"
 #include "tests/support/numeric.h"
@@ -62,6 +64,47 @@ INSTANTIATE_TEST_SUITE_P(Shapes, DenseShapes,
                          ::testing::Combine(::testing::Values(1, 6, 19, 256),
                                             ::testing::Values(1, 11, 14, 17, 24, 25, 393),
                                             ::testing::Values(1, 7, 33, 256, 1030)));
+
+// The column-major batch-1 product against the row-major reference on the untransposed weights.
+class DenseColumns : public ::testing::TestWithParam<std::tuple<int, int>> {};
+
+TEST_P(DenseColumns, EqualsTheReferenceOnTheRowMajorWeights) {
+  const auto [n, k] = GetParam();
+  const auto w = RandomFloats(int64_t{n} * k, 1), b = RandomFloats(n, 2), x = RandomFloats(k, 3);
+  std::vector<float> wt(w.size());
+  for (int i = 0; i < n; ++i) {
+    for (int j = 0; j < k; ++j) wt[int64_t{j} * n + i] = w[int64_t{i} * k + j];
+  }
+  std::vector<float> y(n), y_ref(n);
+  DenseForwardColumns(y.data(), wt.data(), n, b.data(), x.data(), n, k);
+  DenseForwardReference(y_ref.data(), w.data(), b.data(), x.data(), n, k, 1);
+  EXPECT_LE(WorstRatio(y.data(), y_ref.data(), n, Tol(k), 1e-6), 1.0);
+  DenseForwardColumns(y.data(), wt.data(), n, nullptr, x.data(), n, k);
+  DenseForwardReference(y_ref.data(), w.data(), nullptr, x.data(), n, k, 1);
+  EXPECT_LE(WorstRatio(y.data(), y_ref.data(), n, Tol(k), 1e-6), 1.0);
+  // Accumulating onto what is there, bias included.
+  y = RandomFloats(n, 4);
+  y_ref = y;
+  DenseForwardColumns(y.data(), wt.data(), n, b.data(), x.data(), n, k, /*accumulate=*/true);
+  DenseForwardReference(y_ref.data(), w.data(), b.data(), x.data(), n, k, 1, true);
+  EXPECT_LE(WorstRatio(y.data(), y_ref.data(), n, Tol(k), 1e-6), 1.0);
+
+  // Any range of outputs, through ldw, gives those outputs bit for bit (the actor projects one
+  // node's rows at a time when its forward is split).
+  DenseForwardColumns(y.data(), wt.data(), n, b.data(), x.data(), n, k);
+  for (const auto& [r0, r1] : {std::pair{0, n / 2}, std::pair{n / 3, n}, std::pair{n - 1, n}}) {
+    if (r0 >= r1) continue;
+    std::vector<float> part(r1 - r0);
+    DenseForwardColumns(part.data(), wt.data() + r0, n, b.data() + r0, x.data(), r1 - r0, k);
+    for (int i = r0; i < r1; ++i) {
+      ASSERT_EQ(part[i - r0], y[i]) << "output " << i << " of [" << r0 << ", " << r1 << ")";
+    }
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Shapes, DenseColumns,
+                         ::testing::Combine(::testing::Values(1, 5, 16, 37, 256, 300, 768, 1280),
+                                            ::testing::Values(1, 2, 11, 17, 63)));
 
 TEST(DenseGrouped, EqualsOneCallPerGroup) {
   const int g = 3, n = 21, k = 13, batch = 9;

@@ -2,8 +2,10 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdint>
 #include <stdexcept>
+#include <vector>
 
 namespace bsac::kernels {
 namespace {
@@ -65,6 +67,43 @@ TEST(ParamArena, CopyValuesRequiresSameLayout) {
   b.CopyValuesFrom(a);
   EXPECT_EQ(b.data()[3], 2.5f);
   EXPECT_THROW(c.CopyValuesFrom(a), std::invalid_argument);
+}
+
+TEST(ParamArena, GenerationChangesAtEveryWriteAccessAndOnlyThen) {
+  ParamArena a, b;
+  a.Add("w", {4});
+  b.Add("w", {4});
+  a.Allocate();
+  b.Allocate();
+  EXPECT_NE(a.generation(), b.generation());
+  const ParamArena& ca = a;
+  uint64_t g = a.generation();
+  // Reading leaves it.
+  EXPECT_EQ(ca.data()[0], 0.0f);
+  EXPECT_EQ(ca.Param(0)[1], 0.0f);
+  (void)ca.grad();
+  EXPECT_EQ(a.generation(), g);
+  // Each way of writing changes it, to a value no arena had.
+  std::vector<uint64_t> seen{g, b.generation()};
+  const auto changed = [&] {
+    const uint64_t now = a.generation();
+    for (uint64_t old : seen) {
+      if (now == old) return false;
+    }
+    seen.push_back(now);
+    return true;
+  };
+  a.data()[0] = 1.0f;
+  EXPECT_TRUE(changed());
+  a.Param(0)[1] = 2.0f;
+  EXPECT_TRUE(changed());
+  a.CopyValuesFrom(b);
+  EXPECT_TRUE(changed());
+  ParamArena moved(std::move(a));
+  EXPECT_TRUE(std::find(seen.begin(), seen.end(), moved.generation()) == seen.end());
+  seen.push_back(moved.generation());
+  b = std::move(moved);
+  EXPECT_TRUE(std::find(seen.begin(), seen.end(), b.generation()) == seen.end());
 }
 
 }  // namespace
