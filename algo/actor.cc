@@ -265,17 +265,19 @@ void DagActor::NodeHead(const float* params, int k, const float* noise, const fl
   float* mean = out.head + 2 * n.seg_row * b;
   kernels::DenseForward(mean, params + n.w_head, params + n.b_head, h1 + int64_t{k} * h * b,
                         2 * n.actions, h, b);
-  float* log_prob = out.log_prob + k * b;
+  float* log_prob = out.log_prob == nullptr ? nullptr : out.log_prob + k * b;
   kernels::TanhGaussianForward(out.seg_action + n.seg_row * b, out.pre_tanh + n.seg_row * b,
                                log_prob, mean, mean + n.actions * b,
                                noise == nullptr ? nullptr : noise + n.seg_row * b, n.actions, b,
                                config_.log_std);
+  if (log_prob == nullptr) return;
   // log p of the env action center + scale * a: minus log|scale| per dimension.
   for (int s = 0; s < b; ++s) log_prob[s] -= seg_log_scale_[i];
 }
 
 DagActor::HeadOut DagActor::WorkspaceOut(Workspace& ws) {
-  return {ws.head.data(), ws.pre_tanh.data(), ws.seg_action.data(), ws.node_log_prob.data()};
+  return {ws.head.data(), ws.pre_tanh.data(), ws.seg_action.data(),
+          ws.log_probs ? ws.node_log_prob.data() : nullptr};
 }
 
 void DagActor::ForwardNode(const float* params, const Columns* columns, int k,
@@ -405,7 +407,8 @@ void DagActor::ForwardSplit(const float* params, const float* obs, const float* 
   const auto out_of = [&](int t) {
     if (t == 0) return ws_out;
     float* base = ws.split_out.data() + (t - 1) * out_size;
-    return HeadOut{base, base + 2 * a * b, base + 3 * a * b, base + 4 * a * b};
+    return HeadOut{base, base + 2 * a * b, base + 3 * a * b,
+                   ws.log_probs ? base + 4 * a * b : nullptr};
   };
   // The head of kRows node k for task t, and for task 0 the node's layer input back into ws.h0
   // (as Forward leaves it).

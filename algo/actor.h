@@ -35,6 +35,8 @@ class DagActor {
   // Per-batch buffers; one per shard, reused across updates (no allocation per update).
   struct Workspace {
     int batch = 0;
+    // False: forwards leave node_log_prob as it is (acting needs the actions alone).
+    bool log_probs = true;
     // Hidden layers 0 and 1, [m*H x B] each, activated in place (h = ReLU(z) over z); their
     // gradients below likewise (dh becomes dz).
     kernels::AlignedFloats h0, h1;
@@ -83,7 +85,8 @@ class DagActor {
 
   // Samples actions for obs[B x O] (batch-major) with noise[A x B] in node-segment layout, or
   // the deterministic action tanh(mean) when noise is null. Leaves ws.action, per-node log-probs
-  // (log-Jacobian of the action scale included) and all intermediates in `ws`. At batch 1,
+  // (log-Jacobian of the action scale included; not with ws.log_probs false) and all
+  // intermediates in `ws`. At batch 1,
   // `columns` (may be null) made from `params` serve the products with few inputs.
   void Forward(const float* params, const float* obs, const float* noise, Workspace& ws,
                const Columns* columns = nullptr) const;

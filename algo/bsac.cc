@@ -393,6 +393,7 @@ void BsacLearner::Act(const float* obs, int count, bool deterministic, uint64_t 
             : 1);
     actor_.PrepareWorkspace(act_ws_, count, act_plan_.tasks);
     act_noise_.assign(size_t(a) * count, 0.0f);
+    act_ws_.log_probs = false;
   }
   if (!deterministic) kernels::FillNormal(act_noise_.data(), int64_t{a} * count, config_.seed, stream);
   const float* noise = deterministic ? nullptr : act_noise_.data();

@@ -293,6 +293,7 @@ void Td3Learner::Act(const float* obs, int count, bool deterministic, uint64_t s
   if (act_ws_.batch != count) {
     actor_.PrepareWorkspace(act_ws_, count);
     act_noise_.assign(size_t(a) * count, 0.0f);
+    act_ws_.log_probs = false;
   }
   // Read through a const view: a non-const access would count as a change of the values.
   const kernels::ParamArena& params = actor_params_;

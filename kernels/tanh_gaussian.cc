@@ -41,7 +41,7 @@ void TanhGaussianForward(float* action, float* pre_tanh, float* log_prob, const 
       const int i = row + b;
       const float l = std::clamp(log_std[i], bounds.min, bounds.max);
       const float e = noise == nullptr ? 0.0f : noise[i];
-      const float u = mean[i] + std::exp(l) * e;
+      const float u = noise == nullptr ? mean[i] : mean[i] + std::exp(l) * e;
       pre_tanh[i] = u;
       action[i] = std::tanh(u);
       if (log_prob != nullptr) {

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <functional>
 #include <stdexcept>
@@ -206,6 +207,34 @@ TEST_P(ActorPresets, ForwardWithColumnsMatchesPerSampleReference) {
     for (int i = 0; i < f.actor.spec().num_nodes(); ++i) {
       const float got = ws.node_log_prob[f.actor.eval_position(i)];
       EXPECT_NEAR(got, logp[i], 1e-4 * (1 + std::abs(logp[i]))) << "node " << i;
+    }
+  }
+}
+
+// Without log-probs (acting) a forward gives the same actions, sampled or deterministic, at batch
+// 1 and above, split or not, and leaves node_log_prob as it was.
+TEST_P(ActorPresets, ForwardWithoutLogProbsGivesTheSameActions) {
+  const auto [preset, action_size] = GetParam();
+  for (const int batch : {1, 5}) {
+    Fixture f(preset, action_size, 11, batch, 32);
+    const float* sampled = f.noise_seg.data();
+    for (const float* noise : {static_cast<const float*>(nullptr), sampled}) {
+      DagActor::Workspace with, without;
+      f.actor.PrepareWorkspace(with, batch, 2);
+      f.actor.PrepareWorkspace(without, batch, 2);
+      without.log_probs = false;
+      std::fill(without.node_log_prob.begin(), without.node_log_prob.end(), 7.0f);
+      f.actor.Forward(f.arena.data(), f.obs.data(), noise, with);
+      f.actor.Forward(f.arena.data(), f.obs.data(), noise, without);
+      EXPECT_EQ(with.action, without.action) << "batch " << batch;
+      for (float v : without.node_log_prob) ASSERT_EQ(v, 7.0f);
+      const DagActor::TaskRunner reversed = [](int tasks, const std::function<void(int)>& fn) {
+        for (int t = tasks - 1; t >= 0; --t) fn(t);
+      };
+      f.actor.ForwardSplit(f.arena.data(), f.obs.data(), noise, without, f.actor.PlanSplit(2),
+                           reversed);
+      EXPECT_EQ(with.action, without.action) << "split, batch " << batch;
+      for (float v : without.node_log_prob) ASSERT_EQ(v, 7.0f);
     }
   }
 }
