@@ -577,8 +577,9 @@ void RegisterAll() {
     Register(Name("DenseForward", Nk(256, 256), b), BM_DenseForward, 256, 256, b);
     Register(Name("DenseBackward", Nk(256, 256), b), BM_DenseBackward, 256, 256, b, true);
   }
-  // Fused state projections: hopper-3p (m 3, O 11), walker2d-5p (5, 17), humanoid-5p (5, 376).
-  const std::vector<std::pair<int, int>> projections{{3, 11}, {5, 17}, {5, 376}};
+  // Fused state projections: hopper-3p (m 3, O 11), walker2d-5p (5, 17), humanoid-5p (5, 376);
+  // SAC on Hopper (1, 11) and Walker2d (1, 17).
+  const std::vector<std::pair<int, int>> projections{{3, 11}, {5, 17}, {5, 376}, {1, 11}, {1, 17}};
   for (const auto& [m, o] : projections) {
     const std::string shape = Format("M%d_O%d", m * kHidden, o);
     for (int b : all_batches) {

@@ -75,6 +75,7 @@ void ProjectSmallForwardRows(float* y, const float* w, const float* b, const flo
 template <int O, int R>
 void ProjectSmallForwardRowsBroadcast(float* y, const float* w, const float* b, const float* xt,
                                       int block, int i, int batch, int s0, int len) {
+  const float* wr = w + int64_t{i} * O;
   for (int s = 0; s < len; s += 64) {
     __m512 acc[R][4];
     #pragma GCC unroll 32
@@ -83,19 +84,24 @@ void ProjectSmallForwardRowsBroadcast(float* y, const float* w, const float* b, 
       #pragma GCC unroll 4
       for (int q = 0; q < 4; ++q) acc[r][q] = bias;
     }
-    #pragma GCC unroll 32
+    // Rolled, with the 4 input vectors as 4 variables: fully unrolled over an array of them,
+    // GCC 12 spilled the inputs and the hoisted broadcasts to the stack and ran the FMAs as
+    // chains of one accumulator between reloads (0.43 of the peak for O = 17; 0.85 now).
+    #pragma GCC unroll 1
     for (int j = 0; j < O; ++j) {
-      __m512 x[4];
-      #pragma GCC unroll 4
-      for (int q = 0; q < 4; ++q) {
-        x[q] = _mm512_load_ps(xt + j * block + s + 16 * q);
-        __asm__("" : "+v"(x[q]));  // one load for the R rows (see SmallDwTile)
-      }
+      const float* col = xt + j * block + s;
+      __m512 x0 = _mm512_load_ps(col), x1 = _mm512_load_ps(col + 16),
+             x2 = _mm512_load_ps(col + 32), x3 = _mm512_load_ps(col + 48);
+      // One load of each for the R rows (see SmallDwTile).
+      __asm__("" : "+v"(x0), "+v"(x1), "+v"(x2), "+v"(x3));
       #pragma GCC unroll 32
       for (int r = 0; r < R; ++r) {
-        const __m512 wv = _mm512_set1_ps(w[int64_t{i + r} * O + j]);
-        #pragma GCC unroll 4
-        for (int q = 0; q < 4; ++q) acc[r][q] = _mm512_fmadd_ps(wv, x[q], acc[r][q]);
+        __m512 wv = _mm512_set1_ps(wr[r * O + j]);
+        __asm__("" : "+v"(wv));  // one broadcast for its 4 FMAs, not one folded into each
+        acc[r][0] = _mm512_fmadd_ps(wv, x0, acc[r][0]);
+        acc[r][1] = _mm512_fmadd_ps(wv, x1, acc[r][1]);
+        acc[r][2] = _mm512_fmadd_ps(wv, x2, acc[r][2]);
+        acc[r][3] = _mm512_fmadd_ps(wv, x3, acc[r][3]);
       }
     }
     #pragma GCC unroll 32
