@@ -45,7 +45,10 @@ struct FileAttribute {
 
 struct NetworkRow {
   std::string name;                      // its group: "actor", "critic", "temperature"
-  float* params = nullptr;               // flat, `size` floats (padding included)
+  // Flat, `size` floats (padding included). Taken through the arena's non-const access, which
+  // marks its values as changed (kernels::ParamArena::generation): a writer takes the rows
+  // again right before it writes, not long before.
+  float* params = nullptr;
   int64_t size = 0;
   std::vector<NamedTensor> tensors;      // together they cover every non-padding float once
   int64_t covered = 0;                   // floats of real parameters in `params`

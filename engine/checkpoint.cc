@@ -412,8 +412,11 @@ void LoadCheckpoint(const std::string& path, algo::Learner& learner, CheckpointI
       for (size_t k = 0; k < v.size(); ++k) st.i64[k] = static_cast<int64_t>(v[k]);
     }
   }
+  // The rows again, for pointers taken now: taking them is what tells the learner's caches
+  // (the actor's batch-1 column copies, kernels::ParamArena::generation) that the values change.
+  const std::vector<algo::NetworkRow> targets = learner.Networks();
   for (size_t i = 0; i < rows.size(); ++i) {
-    const algo::NetworkRow& row = rows[i];
+    const algo::NetworkRow& row = targets[i];
     Loaded& l = loaded[i];
     std::copy(l.params.begin(), l.params.end(), row.params);
     if (row.target != nullptr) std::copy(l.target.begin(), l.target.end(), row.target);

@@ -208,6 +208,14 @@ TEST_P(ActorPresets, ForwardWithColumnsMatchesPerSampleReference) {
       const float got = ws.node_log_prob[f.actor.eval_position(i)];
       EXPECT_NEAR(got, logp[i], 1e-4 * (1 + std::abs(logp[i]))) << "node " << i;
     }
+    // The forward reads the copies, not the parameters: changed copies change the action
+    // (SAC with 70 inputs has none to read).
+    const kernels::AlignedFloats action = ws.action;
+    for (float& v : columns.state) v = -v;
+    for (float& v : columns.parents) v = -v;
+    f.actor.Forward(f.arena.data(), f.obs.data(), f.noise_seg.data(), ws, &columns);
+    const bool none = columns.state.empty() && f.actor.spec().num_nodes() == 1;
+    EXPECT_EQ(ws.action == action, none);
   }
 }
 

@@ -91,13 +91,20 @@ TEST_P(DenseColumns, EqualsTheReferenceOnTheRowMajorWeights) {
 
   // Any range of outputs, through ldw, gives those outputs bit for bit (the actor projects one
   // node's rows at a time when its forward is split).
-  DenseForwardColumns(y.data(), wt.data(), n, b.data(), x.data(), n, k);
-  for (const auto& [r0, r1] : {std::pair{0, n / 2}, std::pair{n / 3, n}, std::pair{n - 1, n}}) {
-    if (r0 >= r1) continue;
-    std::vector<float> part(r1 - r0);
-    DenseForwardColumns(part.data(), wt.data() + r0, n, b.data() + r0, x.data(), r1 - r0, k);
-    for (int i = r0; i < r1; ++i) {
-      ASSERT_EQ(part[i - r0], y[i]) << "output " << i << " of [" << r0 << ", " << r1 << ")";
+  const auto start = RandomFloats(n, 5);
+  for (const bool accumulate : {false, true}) {
+    y = start;
+    DenseForwardColumns(y.data(), wt.data(), n, b.data(), x.data(), n, k, accumulate);
+    for (const auto& [r0, r1] :
+         {std::pair{0, n / 2}, std::pair{n / 3, n}, std::pair{n - 1, n}}) {
+      if (r0 >= r1) continue;
+      std::vector<float> part(start.begin() + r0, start.begin() + r1);
+      DenseForwardColumns(part.data(), wt.data() + r0, n, b.data() + r0, x.data(), r1 - r0, k,
+                          accumulate);
+      for (int i = r0; i < r1; ++i) {
+        ASSERT_EQ(part[i - r0], y[i]) << "output " << i << " of [" << r0 << ", " << r1 << ")"
+                                      << (accumulate ? ", accumulating" : "");
+      }
     }
   }
 }

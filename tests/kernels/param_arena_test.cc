@@ -73,15 +73,20 @@ TEST(ParamArena, GenerationChangesAtEveryWriteAccessAndOnlyThen) {
   ParamArena a, b;
   a.Add("w", {4});
   b.Add("w", {4});
+  const uint64_t declared = a.generation();
   a.Allocate();
   b.Allocate();
+  EXPECT_NE(a.generation(), declared);
   EXPECT_NE(a.generation(), b.generation());
   const ParamArena& ca = a;
   uint64_t g = a.generation();
-  // Reading leaves it.
+  // Reading leaves it, and so do the gradients, read or written.
   EXPECT_EQ(ca.data()[0], 0.0f);
   EXPECT_EQ(ca.Param(0)[1], 0.0f);
   (void)ca.grad();
+  a.grad()[0] = 1.0f;
+  a.Grad(0)[1] = 1.0f;
+  a.ZeroGrad();
   EXPECT_EQ(a.generation(), g);
   // Each way of writing changes it, to a value no arena had.
   std::vector<uint64_t> seen{g, b.generation()};
@@ -99,11 +104,17 @@ TEST(ParamArena, GenerationChangesAtEveryWriteAccessAndOnlyThen) {
   EXPECT_TRUE(changed());
   a.CopyValuesFrom(b);
   EXPECT_TRUE(changed());
+  // A move gives both sides new generations.
   ParamArena moved(std::move(a));
-  EXPECT_TRUE(std::find(seen.begin(), seen.end(), moved.generation()) == seen.end());
-  seen.push_back(moved.generation());
+  for (const uint64_t now : {moved.generation(), a.generation()}) {
+    EXPECT_TRUE(std::find(seen.begin(), seen.end(), now) == seen.end());
+    seen.push_back(now);
+  }
   b = std::move(moved);
-  EXPECT_TRUE(std::find(seen.begin(), seen.end(), b.generation()) == seen.end());
+  for (const uint64_t now : {b.generation(), moved.generation()}) {
+    EXPECT_TRUE(std::find(seen.begin(), seen.end(), now) == seen.end());
+    seen.push_back(now);
+  }
 }
 
 }  // namespace
