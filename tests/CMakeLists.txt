@@ -29,12 +29,19 @@ function(bsac_test name source)
     BSAC_ASSET_DIR="${PROJECT_SOURCE_DIR}/vecenv/assets"
     BSAC_REFERENCE_DIR="${PROJECT_SOURCE_DIR}/../shared/reference/gym_mujoco_assets")
   bsac_target_options(${name})
+  # ::testing::TempDir() under this build's folder: two builds' suites on one machine (CI's
+  # sanitizer and release passes, a developer's build beside a CI clone) would otherwise share
+  # /tmp/resume_whole and its like, and fail each other's tests.
+  set(env ENVIRONMENT "TEST_TMPDIR=${BSAC_TEST_TMPDIR}/")
   if(ARG_LABELS)
-    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600 LABELS "${ARG_LABELS}")
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
+                         PROPERTIES TIMEOUT 600 LABELS "${ARG_LABELS}" ${env})
   else()
-    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600 ${env})
   endif()
 endfunction()
+set(BSAC_TEST_TMPDIR ${CMAKE_BINARY_DIR}/test-tmp)
+file(MAKE_DIRECTORY ${BSAC_TEST_TMPDIR})
 
 # One list per room, so that the rooms' tests can be added to independently.
 add_subdirectory(kernels)
