@@ -141,15 +141,20 @@ void ActProbe::Act() {
 
 namespace {
 
+// Wall seconds of 50 calls.
+double BatchSeconds(const std::function<void()>& call) {
+  const double t0 = Now();
+  for (int i = 0; i < 50; ++i) call();
+  return Now() - t0;
+}
+
 // Median over batches of 50 calls of one call's wall time, in microseconds.
 double MedianMicroseconds(const std::function<void()>& call, double seconds) {
   for (int i = 0; i < 20; ++i) call();  // warm up (workspace, caches)
   std::vector<double> per_call;
   const double start = Now();
   do {
-    const double t0 = Now();
-    for (int i = 0; i < 50; ++i) call();
-    per_call.push_back((Now() - t0) / 50 * 1e6);
+    per_call.push_back(BatchSeconds(call) / 50 * 1e6);
   } while (Now() - start < seconds);
   std::nth_element(per_call.begin(), per_call.begin() + per_call.size() / 2, per_call.end());
   return per_call[per_call.size() / 2];
@@ -171,11 +176,6 @@ double ActProbe::WeightStreamMicroseconds(double seconds) {
 
 double ActProbe::FloorRatio(double seconds) {
   const kernels::ParamArena& p = impl_->learner->actor_params();
-  const auto timed = [](const std::function<void()>& call) {
-    const double t0 = Now();
-    for (int i = 0; i < 50; ++i) call();
-    return Now() - t0;
-  };
   const std::function<void()> act = [this] { Act(); };
   const std::function<void()> stream = [&p] {
     g_stream_sink = kernels::StreamSum(p.data(), p.size());
@@ -184,8 +184,8 @@ double ActProbe::FloorRatio(double seconds) {
   std::vector<double> ratios;
   const double start = Now();
   do {
-    const double a = timed(act);
-    ratios.push_back(a / timed(stream));
+    const double a = BatchSeconds(act);
+    ratios.push_back(a / BatchSeconds(stream));
   } while (Now() - start < seconds);
   std::nth_element(ratios.begin(), ratios.begin() + ratios.size() / 2, ratios.end());
   return ratios[ratios.size() / 2];

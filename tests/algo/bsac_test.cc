@@ -5,12 +5,12 @@
 
 #include <set>
 
-#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <map>
 #include <sstream>
 
+#include "tests/algo/act_follow.h"
 #include "tests/support/numeric.h"
 #include "tests/support/reference_file.h"
 
@@ -372,39 +372,13 @@ TEST(BsacLearner, ActOnTwoThreadsEqualsOneThread) {
             std::vector<float>(actions[0].begin() + 17, actions[0].end()));
 }
 
-// A batch-1 action reads the column copies of the actor's few-input weights (the state
-// projection, the parents' parts); they follow every change of the actor, by updates or by
-// writes through actor_params(). A batch of two (no copies) is the reference.
+// Batch-1 actions follow the actor through 20 updates and a write (tests/algo/act_follow.h).
 TEST(BsacLearner, BatchOneActionsFollowTheActorsChanges) {
   BsacConfig config;
   config.hidden = 16;
   config.shard_size = 32;
   config.actor_lr = 1e-2;
   BsacLearner learner(MakeBsnPreset("hopper-3p", 3), 11, std::vector<float>(3, 1.0f), config, 1);
-  const auto obs = RandomFloats(11, 1);
-  std::vector<float> pair(obs);
-  pair.insert(pair.end(), obs.begin(), obs.end());
-  const auto one = [&] {
-    std::vector<float> a(3);
-    learner.Act(obs.data(), 1, true, 0, a.data());
-    return a;
-  };
-  const auto two = [&] {
-    std::vector<float> a(6);
-    learner.Act(pair.data(), 2, true, 0, a.data());
-    return std::vector<float>(a.begin(), a.begin() + 3);
-  };
-  const auto expect_near = [](const std::vector<float>& x, const std::vector<float>& y,
-                              const char* when) {
-    for (size_t d = 0; d < x.size(); ++d) EXPECT_NEAR(x[d], y[d], 1e-5) << when << ", action " << d;
-  };
-  const auto moved = [](const std::vector<float>& x, const std::vector<float>& y) {
-    double most = 0;
-    for (size_t d = 0; d < x.size(); ++d) most = std::max(most, double(std::abs(x[d] - y[d])));
-    return most;
-  };
-  const auto start = one();
-  expect_near(start, two(), "at the start");
   ReplayBuffer replay(256, 11, 3, 1);
   for (int i = 0; i < 256; ++i) {
     const auto o = RandomFloats(11, 100 + i), next = RandomFloats(11, 5000 + i),
@@ -413,20 +387,14 @@ TEST(BsacLearner, BatchOneActionsFollowTheActorsChanges) {
     const uint8_t term = 0, trunc = 0;
     replay.Add(o.data(), act.data(), &reward, &term, &trunc, next.data());
   }
-  ReplayBatch batch;
-  for (int u = 0; u < 20; ++u) {
-    replay.Sample(64, 1, u, batch);
-    learner.Update(batch, u);
-  }
-  const auto updated = one();
-  expect_near(updated, two(), "after 20 updates");
-  EXPECT_GT(moved(updated, start), 1e-3);
-  auto& arena = learner.actor_params();
-  float* w = arena.Param(arena.Find("actor/state_projection/weight"));
-  for (int i = 0; i < 3 * 16 * 11; ++i) w[i] = -w[i];
-  const auto written = one();
-  expect_near(written, two(), "after a write");
-  EXPECT_GT(moved(written, updated), 1e-3);
+  bsac::testing::ExpectBatchOneActionsFollowTheActor(
+      learner, learner.actor_params(), RandomFloats(11, 1), [&] {
+        ReplayBatch batch;
+        for (int u = 0; u < 20; ++u) {
+          replay.Sample(64, 1, u, batch);
+          learner.Update(batch, u);
+        }
+      });
 }
 
 TEST(BsacLearner, ActIsDeterministicWithoutNoise) {

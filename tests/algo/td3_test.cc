@@ -2,13 +2,13 @@
 
 #include <gtest/gtest.h>
 
-#include <algorithm>
 #include <cmath>
 #include <map>
 #include <random>
 
 #include "algo/bsn.h"
 #include "algo/registry.h"
+#include "tests/algo/act_follow.h"
 #include "tests/support/numeric.h"
 #include "tests/support/reference_file.h"
 
@@ -150,48 +150,17 @@ TEST(Td3Learner, ThreadCountDoesNotChangeTheBitsAndTheDelayHolds) {
   EXPECT_NE(actor_of(d, 0), actor_of(d, 1));  // DDPG: every update
 }
 
-// A batch-1 action reads the column copies of the actor's few-input weights (the state
-// projection, the parents' parts); they follow every change of the actor, by updates or by
-// writes through actor_params(). A batch of two (no copies) is the reference.
+// Batch-1 actions follow the actor through 20 updates (10 actor steps) and a write
+// (tests/algo/act_follow.h).
 TEST(Td3Learner, BatchOneActionsFollowTheActorsChanges) {
   Td3Config c;
   c.hidden = 32;
   c.actor_lr = 1e-2;
   Td3Learner l(MakeBsnPreset("hopper-3p", 3), 11, {1, 1, 1}, c, 1);
-  const auto obs = bsac::testing::RandomFloats(11, 1);
-  std::vector<float> pair(obs);
-  pair.insert(pair.end(), obs.begin(), obs.end());
-  const auto one = [&] {
-    std::vector<float> a(3);
-    l.Act(obs.data(), 1, true, 0, a.data());
-    return a;
-  };
-  const auto two = [&] {
-    std::vector<float> a(6);
-    l.Act(pair.data(), 2, true, 0, a.data());
-    return std::vector<float>(a.begin(), a.begin() + 3);
-  };
-  const auto expect_near = [](const std::vector<float>& x, const std::vector<float>& y,
-                              const char* when) {
-    for (size_t d = 0; d < x.size(); ++d) EXPECT_NEAR(x[d], y[d], 1e-5) << when << ", action " << d;
-  };
-  const auto moved = [](const std::vector<float>& x, const std::vector<float>& y) {
-    double most = 0;
-    for (size_t d = 0; d < x.size(); ++d) most = std::max(most, double(std::abs(x[d] - y[d])));
-    return most;
-  };
-  const auto start = one();
-  expect_near(start, two(), "at the start");
-  for (int u = 0; u < 20; ++u) l.Update(RandomBatch(11, 3, 64, u), u);
-  const auto updated = one();
-  expect_near(updated, two(), "after 20 updates");
-  EXPECT_GT(moved(updated, start), 1e-3);
-  auto& arena = l.actor_params();
-  float* w = arena.Param(arena.Find("actor/state_projection/weight"));
-  for (int i = 0; i < 3 * 32 * 11; ++i) w[i] = -w[i];
-  const auto written = one();
-  expect_near(written, two(), "after a write");
-  EXPECT_GT(moved(written, updated), 1e-3);
+  bsac::testing::ExpectBatchOneActionsFollowTheActor(
+      l, l.actor_params(), bsac::testing::RandomFloats(11, 1), [&] {
+        for (int u = 0; u < 20; ++u) l.Update(RandomBatch(11, 3, 64, u), u);
+      });
 }
 
 // Exploration adds clipped Gaussian noise to the deterministic action; the deterministic action
