@@ -43,6 +43,13 @@ endfunction()
 set(BSAC_TEST_TMPDIR ${CMAKE_BINARY_DIR}/test-tmp)
 file(MAKE_DIRECTORY ${BSAC_TEST_TMPDIR})
 
+# Debian's interpreter, which sees Debian's python3-numpy and python3-h5py (the rooms' Python
+# tests use it).
+if(EXISTS /usr/bin/python3)
+  set(Python3_EXECUTABLE /usr/bin/python3)
+endif()
+find_package(Python3 COMPONENTS Interpreter REQUIRED)
+
 # One list per room, so that the rooms' tests can be added to independently.
 add_subdirectory(kernels)
 add_subdirectory(vecenv)
@@ -53,11 +60,6 @@ if(BSAC_FUZZ)
   add_subdirectory(fuzz)
 endif()
 
-# Debian's interpreter, which sees Debian's python3-numpy and python3-h5py.
-if(EXISTS /usr/bin/python3)
-  set(Python3_EXECUTABLE /usr/bin/python3)
-endif()
-find_package(Python3 COMPONENTS Interpreter REQUIRED)
 add_test(NAME RoomEdges COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/room_edges_test.py
                                 ${PROJECT_SOURCE_DIR})
 set_tests_properties(RoomEdges PROPERTIES LABELS no_sanitizer)

@@ -15,3 +15,9 @@ bsac_test(mujoco_handlers_test mujoco_handlers_test.cc vecenv)
 bsac_test(model_test model_test.cc vecenv)
 bsac_test(registry_test registry_test.cc vecenv)
 bsac_test(env_test env_test.cc vecenv)
+bsac_test(c_api_test c_api_test.cc bsac_env vecenv)
+# The Python wrapper (tools/bsac_env.py) replays `bsac rollout` files; needs numpy and h5py.
+add_test(NAME BsacEnvPython
+         COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/bsac_env_test.py
+                 $<TARGET_FILE:bsac> $<TARGET_FILE:bsac_env> ${BSAC_TEST_TMPDIR})
+set_tests_properties(BsacEnvPython PROPERTIES LABELS no_sanitizer)
