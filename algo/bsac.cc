@@ -143,7 +143,7 @@ BsacLearner::BsacLearner(BsnSpec spec, int obs_size, std::vector<float> action_s
   settings_ = BsacSettingsTable().Make(config_);
   settings_->MarkAllGiven();
   InitCollection({config_.batch, config_.replay_capacity, config_.random_steps,
-                  config_.updates_per_step, config_.seed},
+                  config_.updates_per_step, config_.seed, config_.update_schedule},
                  obs_size, actor_.action_size(), num_envs);
 }
 

@@ -55,6 +55,7 @@ struct BsacConfig {
   int batch = 256;                 // minibatch size
   int64_t replay_capacity = 1000000;
   int64_t random_steps = 5000;     // uniform-random actions before learning starts
+  UpdateSchedule update_schedule = UpdateSchedule::kEveryStep;
   double updates_per_step = 1.0;   // gradient updates per env step once learning started
   int hidden = 256;
   double gamma = 0.99;

@@ -30,11 +30,21 @@ int64_t OffPolicyLearner::learning_starts() const {
 void OffPolicyLearner::Observe(const Transitions& t) {
   if (!replay_) throw std::logic_error(algorithm() + " learner: Observe on one made without envs");
   replay_->Add(t.obs, t.action, t.reward, t.terminated, t.truncated, t.final_obs);
+  episode_ended_ = false;
+  for (int e = 0; e < replay_->num_envs(); ++e) {
+    episode_ended_ = episode_ended_ || t.terminated[e] != 0 || t.truncated[e] != 0;
+  }
 }
 
 void OffPolicyLearner::Learn(int64_t steps) {
   if (!replay_) throw std::logic_error(algorithm() + " learner: Learn on one made without envs");
   if (replay_->size() < schedule_.batch) return;
+  // A checkpoint is written after Learn, so the flag never needs saving: a resumed run starts
+  // with an Observe.
+  if (schedule_.update_schedule == UpdateSchedule::kEpisodeEnd) {
+    if (!episode_ended_) return;
+    episode_ended_ = false;
+  }
   const int64_t target =
       UpdatesDue(steps, learning_starts(), replay_->num_envs(), schedule_.updates_per_step);
   while (updates() < target) {

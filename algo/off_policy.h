@@ -12,16 +12,24 @@
 
 namespace bsac::algo {
 
+// When the updates due (UpdatesDue) run: after every env step, or only after a step in which an
+// episode ended (any env's), all those due by then at once, so that the policy stays fixed
+// within an episode. The second is how the TD3 paper's code of its time trained
+// (`policy.train(replay_buffer, episode_timesteps)` at each episode's end) and SB3's
+// train_freq=(1, "episode"); both schedules make the same number of updates by an episode end.
+enum class UpdateSchedule { kEveryStep, kEpisodeEnd };
+
 struct OffPolicySchedule {
   int batch = 256;
   int64_t replay_capacity = 1000000;
   int64_t random_steps = 5000;
   double updates_per_step = 1.0;
   uint64_t seed = 0;
+  UpdateSchedule update_schedule = UpdateSchedule::kEveryStep;
 };
 
-// The settings every off-policy config C has (fields bsn, updates_per_step, random_steps,
-// hidden, batch, replay_capacity, gamma, tau, actor_lr), as lines of its table; `bsn_help` says
+// The settings every off-policy config C has (fields bsn, updates_per_step, update_schedule,
+// random_steps, hidden, batch, replay_capacity, gamma, tau, actor_lr), as lines of its table; `bsn_help` says
 // what the actor structure means for the algorithm. The critic's learning rate and everything
 // else are the algorithm's own lines.
 template <typename C>
@@ -29,6 +37,11 @@ SettingsTable<C>& AddOffPolicySettings(SettingsTable<C>& t, const std::string& b
   return t.Add("bsn", &C::bsn, bsn_help)
       .Add("updates_per_step", &C::updates_per_step, "gradient updates per env step",
            AtLeast(0.0))
+      .Choice("update_schedule", &C::update_schedule,
+              {{"step", UpdateSchedule::kEveryStep}, {"episode", UpdateSchedule::kEpisodeEnd}},
+              "when the updates due run: step (after every env step) or episode (at each "
+              "episode's end, all due by then; the policy is fixed within an episode, as in the "
+              "TD3 paper's code of its time)")
       .Add("random_steps", &C::random_steps, "uniform-random steps before learning",
            AtLeast<int64_t>(0))
       .Add("hidden", &C::hidden, "hidden width of every network (multiple of 16)",
@@ -64,6 +77,7 @@ class OffPolicyLearner : public Learner {
  private:
   OffPolicySchedule schedule_;
   int action_size_ = 0;
+  bool episode_ended_ = false;  // in the last Observe; read (and cleared) by Learn
   std::unique_ptr<ReplayBuffer> replay_;
   ReplayBatch batch_;
 };

@@ -134,7 +134,7 @@ Td3Learner::Td3Learner(BsnSpec spec, int obs_size, std::vector<float> action_sca
   settings_ = Td3SettingsTable().Make(config_);
   settings_->MarkAllGiven();
   InitCollection({config_.batch, config_.replay_capacity, config_.random_steps,
-                  config_.updates_per_step, config_.seed},
+                  config_.updates_per_step, config_.seed, config_.update_schedule},
                  obs_size, actor_.action_size(), num_envs);
 }
 

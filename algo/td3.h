@@ -35,6 +35,7 @@ struct Td3Config {
   int batch = 256;
   int64_t replay_capacity = 1000000;
   int64_t random_steps = 25000;     // the reference implementation's start steps
+  UpdateSchedule update_schedule = UpdateSchedule::kEveryStep;
   double updates_per_step = 1.0;
   int hidden = 256;
   double gamma = 0.99;

@@ -11,7 +11,7 @@ step from then on, time limits bootstrapped. Every 5000 steps the deterministic 
 evaluated on 10 episodes of a fresh env seeded seed + 100 (the authors' protocol).
 
 Usage: td3_torch.py --task Walker2d-v2 --seed 0 --steps 300000 --out DIR [--random-steps N]
-       [--lr X] [--batch N] [--hidden N]
+       [--lr X] [--batch N] [--hidden N] [--update-schedule step|episode]
 DIR/metrics.csv: step,eval_return,eval_length,train_episodes,seconds. DIR/state.pt holds the
 whole state at the last evaluation (networks, optimisers, replay, random generators and the
 env's snapshot); the same command continues from it, bit for bit with one thread.
@@ -146,6 +146,9 @@ def main():
     p.add_argument("--gamma", type=float, default=0.99)
     p.add_argument("--tau", type=float, default=0.005)
     p.add_argument("--eval-every", type=int, default=5000)
+    p.add_argument("--update-schedule", choices=["step", "episode"], default="step",
+                   help="episode: the updates due run at each episode's end (the TD3 paper's "
+                   "code of its time), as bsac's update_schedule")
     args = p.parse_args()
     torch.set_num_threads(1)
     torch.set_num_interop_threads(1)
@@ -201,9 +204,11 @@ def main():
         if term or trunc:
             episodes += 1
             s = env.reset()
-        if t >= max(args.random_steps, args.batch):
-            idx = rng.integers(0, t, args.batch)
-            agent.update(*(torch.from_numpy(x[idx]) for x in (S, A, R, S2, ND)))
+        starts = max(args.random_steps, args.batch)
+        if t >= starts and (args.update_schedule == "step" or term or trunc):
+            while agent.updates < t - starts + 1:
+                idx = rng.integers(0, t, args.batch)
+                agent.update(*(torch.from_numpy(x[idx]) for x in (S, A, R, S2, ND)))
         if t % args.eval_every == 0:
             ret, length = evaluate(agent, args.task, args.seed)
             seconds = time.time() - start

@@ -187,6 +187,69 @@ TEST(Td3Learner, ExplorationIsTheDeterministicActionPlusClippedNoise) {
   EXPECT_EQ(again, noisy);
 }
 
+// update_schedule = episode: no update within an episode, so the policy is fixed there; at each
+// episode's end (terminated or truncated) as many updates as the every-step schedule has made
+// by that step.
+TEST(OffPolicySchedule, EpisodeEndRunsTheUpdatesDueAtOnceAndHoldsThePolicy) {
+  Td3Config c;
+  c.hidden = 32;
+  c.batch = 16;
+  c.random_steps = 0;
+  c.policy_delay = 1;
+  c.actor_lr = 1e-2;
+  Td3Config e = c;
+  e.update_schedule = UpdateSchedule::kEpisodeEnd;
+  const BsnSpec spec = MakeBsnPreset("sac", 3);
+  Td3Learner every(spec, 11, {1, 1, 1}, c, 1, 1), at_end(spec, 11, {1, 1, 1}, e, 1, 1);
+  std::mt19937 gen(3);
+  std::normal_distribution<float> n;
+  std::vector<float> obs(11), next(11), action(3), probe(11, 0.2f);
+  double reward = 0;
+  uint8_t terminated = 0, truncated = 0;
+  const auto act = [&](Td3Learner& l) {
+    std::vector<float> a(3);
+    l.Act(probe.data(), 1, true, 0, a.data());
+    return a;
+  };
+  // Episodes of 20 (terminated), 33 (truncated) and 12 steps (terminated); learning starts at
+  // the batch size, 16 transitions.
+  const std::vector<int> ends = {20, 53, 65};
+  std::vector<float> held = act(at_end);
+  int64_t step = 0;
+  for (const int end : ends) {
+    while (step < end) {
+      for (auto& x : obs) x = n(gen);
+      for (auto& x : next) x = n(gen);
+      for (auto& x : action) x = std::tanh(n(gen));
+      reward = n(gen);
+      ++step;
+      terminated = step == end && end != 53;
+      truncated = step == end && end == 53;
+      Transitions t;
+      t.obs = obs.data();
+      t.action = action.data();
+      t.reward = &reward;
+      t.terminated = &terminated;
+      t.truncated = &truncated;
+      t.final_obs = next.data();
+      t.next_obs = next.data();
+      for (Td3Learner* l : {&every, &at_end}) {
+        l->Observe(t);
+        l->Learn(step);
+      }
+      ASSERT_EQ(every.updates(), UpdatesDue(step, 16, 1, 1.0)) << step;
+      if (step < end) {
+        ASSERT_EQ(act(at_end), held) << "the policy moved within the episode, step " << step;
+      } else {
+        ASSERT_EQ(at_end.updates(), every.updates()) << "episode end at " << step;
+        EXPECT_NE(act(at_end), held) << step;
+        held = act(at_end);
+      }
+    }
+  }
+  EXPECT_EQ(at_end.updates(), 65 - 16 + 1);
+}
+
 TEST(Td3Registry, DdpgIsTd3WithOneCriticNoSmoothingAndNoDelay) {
   const auto s = FindAlgorithm("ddpg").defaults();
   const Td3Config& d = SettingsOf<Td3Config>(*s);

@@ -22,30 +22,39 @@ using bsac::testing::RunProcess;
 using bsac::testing::FloatDatasets;
 using bsac::testing::FreshDir;
 
-std::vector<std::string> Args(const std::string& algo, const fs::path& out, const char* bsn) {
-  return {BsacBinary(), "train", "--algo", algo, "--env", "Hopper-v2", "--bsn", bsn, "--hidden",
-          "32", "--batch", "64", "--steps", "2000", "--random-steps", "500", "--eval-every",
-          "1000", "--eval-episodes", "2", "--threads", "1", "--seed", "4", "--out", out.string(),
-          "-q"};
+struct RunCase {
+  const char* algo;
+  const char* bsn;
+  const char* schedule;  // update_schedule
+};
+
+std::vector<std::string> Args(const RunCase& r, const fs::path& out) {
+  return {BsacBinary(), "train", "--algo", r.algo, "--env", "Hopper-v2", "--bsn", r.bsn,
+          "--update-schedule", r.schedule, "--hidden", "32", "--batch", "64", "--steps", "2000",
+          "--random-steps", "500", "--eval-every", "1000", "--eval-episodes", "2", "--threads",
+          "1", "--seed", "4", "--out", out.string(), "-q"};
 }
 
-class Td3Run : public ::testing::TestWithParam<std::pair<const char*, const char*>> {};
+class Td3Run : public ::testing::TestWithParam<RunCase> {};
 
+// With update_schedule = episode the checkpoint at 1000 falls inside an episode, with updates
+// still due: the resumed run must wait for that episode's end as the whole run did.
 TEST_P(Td3Run, TrainsEvaluatesAndResumesExactly) {
-  const auto [algo, bsn] = GetParam();
-  const std::string tag = std::string(algo) + "_" + bsn;
+  const RunCase run = GetParam();
+  const char* algo = run.algo;
+  const std::string tag = std::string(algo) + "_" + run.bsn + "_" + run.schedule;
   const fs::path whole = FreshDir("td3run_whole_" + tag), cut = FreshDir("td3run_cut_" + tag);
-  ASSERT_EQ(RunProcess(Args(algo, whole, bsn)).exit_code, 0);
+  ASSERT_EQ(RunProcess(Args(run, whole)).exit_code, 0);
   const std::string last = (whole / "checkpoints" / "checkpoint-2000.h5").string();
   EXPECT_EQ(io::H5File::Open(last).GetString("/", "algorithm"), algo);
   EXPECT_TRUE(io::H5File::Open(last).Exists("actor_target"));
 
   // The same run, cut back to its checkpoint at 1000 (with the matching replay dump) and resumed.
-  ASSERT_EQ(RunProcess(Args(algo, cut, bsn)).exit_code, 0);
+  ASSERT_EQ(RunProcess(Args(run, cut)).exit_code, 0);
   fs::remove(cut / "checkpoints" / "checkpoint-2000.h5");
   // Rebuild the replay dump of step 1000 by training a third copy to 1000 steps.
   const fs::path half = FreshDir("td3run_half_" + tag);
-  std::vector<std::string> h = Args(algo, half, bsn);
+  std::vector<std::string> h = Args(run, half);
   h[std::find(h.begin(), h.end(), "--steps") - h.begin() + 1] = "1000";
   ASSERT_EQ(RunProcess(h).exit_code, 0);
   fs::copy_file(half / "checkpoints" / "replay-1000.h5", cut / "checkpoints" / "replay-1000.h5",
@@ -71,8 +80,10 @@ TEST_P(Td3Run, TrainsEvaluatesAndResumesExactly) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Algorithms, Td3Run,
-                         ::testing::Values(std::pair{"td3", "sac"}, std::pair{"ddpg", "sac"},
-                                           std::pair{"td3", "hopper-3p"}));
+                         ::testing::Values(RunCase{"td3", "sac", "step"},
+                                           RunCase{"ddpg", "sac", "step"},
+                                           RunCase{"td3", "hopper-3p", "step"},
+                                           RunCase{"td3", "sac", "episode"}));
 
 }  // namespace
 }  // namespace bsac::engine
