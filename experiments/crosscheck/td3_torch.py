@@ -11,7 +11,7 @@ step from then on, time limits bootstrapped. Every 5000 steps the deterministic 
 evaluated on 10 episodes of a fresh env seeded seed + 100 (the authors' protocol).
 
 Usage: td3_torch.py --task Walker2d-v2 --seed 0 --steps 300000 --out DIR [--random-steps N]
-       [--lr X] [--batch N] [--hidden N] [--update-schedule step|episode]
+       [--lr X] [--batch N] [--hidden N] [--update-schedule step|episode] [--ddpg]
 DIR/metrics.csv: step,eval_return,eval_length,train_episodes,seconds. DIR/state.pt holds the
 whole state at the last evaluation (networks, optimisers, replay, random generators and the
 env's snapshot); the same command continues from it, bit for bit with one thread.
@@ -39,19 +39,21 @@ def mlp(inputs, hidden, outputs):
 
 
 class Critic(nn.Module):
-    def __init__(self, obs, act, hidden):
+    def __init__(self, obs, act, hidden, twin):
         super().__init__()
-        self.q1, self.q2 = mlp(obs + act, hidden, 1), mlp(obs + act, hidden, 1)
+        self.q1 = mlp(obs + act, hidden, 1)
+        self.q2 = mlp(obs + act, hidden, 1) if twin else None
 
     def forward(self, s, a):
         x = torch.cat([s, a], 1)
-        return self.q1(x), self.q2(x)
+        q1 = self.q1(x)
+        return q1, (self.q2(x) if self.q2 is not None else q1)
 
 
 class Td3:
     def __init__(self, obs, act, args):
         self.actor = mlp(obs, args.hidden, act)
-        self.critic = Critic(obs, act, args.hidden)
+        self.critic = Critic(obs, act, args.hidden, not args.ddpg)
         self.actor_target = copy.deepcopy(self.actor)
         self.critic_target = copy.deepcopy(self.critic)
         self.actor_opt = torch.optim.Adam(self.actor.parameters(), lr=args.lr)
@@ -73,7 +75,7 @@ class Td3:
             q1t, q2t = self.critic_target(s2, a2)
             y = r + not_done * args.gamma * torch.min(q1t, q2t)
         q1, q2 = self.critic(s, a)
-        critic_loss = F.mse_loss(q1, y) + F.mse_loss(q2, y)
+        critic_loss = F.mse_loss(q1, y) + (F.mse_loss(q2, y) if not args.ddpg else 0.0)
         self.critic_opt.zero_grad()
         critic_loss.backward()
         self.critic_opt.step()
@@ -149,7 +151,12 @@ def main():
     p.add_argument("--update-schedule", choices=["step", "episode"], default="step",
                    help="episode: the updates due run at each episode's end (the TD3 paper's "
                    "code of its time), as bsac's update_schedule")
+    p.add_argument("--ddpg", action="store_true",
+                   help="DDPG as the TD3 paper's OurDDPG (bsac --algo ddpg): one critic, no "
+                   "target smoothing, no delay")
     args = p.parse_args()
+    if args.ddpg:
+        args.policy_noise, args.policy_delay = 0.0, 1
     torch.set_num_threads(1)
     torch.set_num_interop_threads(1)
     os.makedirs(args.out, exist_ok=True)
