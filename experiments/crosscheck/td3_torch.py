@@ -178,8 +178,16 @@ def main():
     s = env.reset()
     if os.path.exists(state_path):
         blob = torch.load(state_path, weights_only=False)
-        if blob["args"] != vars(args):
-            sys.exit(f"{state_path} was written with other settings: {blob['args']}")
+        # Options added since a state was written take their defaults, the behaviour before.
+        saved = {**{k: p.get_default(k) for k in vars(args)}, **blob["args"]}
+        if args.ddpg and not blob["args"].get("ddpg", False):
+            saved["policy_noise"], saved["policy_delay"] = 0.0, 1
+        if saved != vars(args):
+            diff = {k: (saved[k], v) for k, v in vars(args).items() if saved[k] != v}
+            sys.exit(f"{state_path} was written with other settings (saved, given): {diff}")
+        if blob["t"] >= args.steps:
+            print(f"td3_torch: {args.out} is complete ({blob['t']} steps)")
+            return
         agent.load(blob["agent"])
         t, episodes, seconds, s = blob["t"], blob["episodes"], blob["seconds"], blob["obs"]
         for name, arr in zip(("S", "A", "R", "S2", "ND"), (S, A, R, S2, ND)):
