@@ -12,7 +12,8 @@ evaluated on 10 episodes of a fresh env seeded seed + 100 (the authors' protocol
 
 Usage: td3_torch.py --task Walker2d-v2 --seed 0 --steps 300000 --out DIR [--random-steps N]
        [--lr X] [--batch N] [--hidden N] [--update-schedule step|episode] [--ddpg]
-DIR/metrics.csv: step,eval_return,eval_length,train_episodes,seconds. DIR/state.pt holds the
+DIR/metrics.csv: step,eval_return,eval_length,train_episodes,seconds; DIR/config.json: the
+settings and versions. DIR/state.pt holds the
 whole state at the last evaluation (networks, optimisers, replay, random generators and the
 env's snapshot); the same command continues from it, bit for bit with one thread.
 Needs torch and numpy (/usr/bin/python3) and a build's libbsac_env.so (tools/bsac_env.py).
@@ -20,6 +21,7 @@ Needs torch and numpy (/usr/bin/python3) and a build's libbsac_env.so (tools/bsa
 import argparse
 import copy
 import io
+import json
 import os
 import sys
 import time
@@ -204,6 +206,9 @@ def main():
     else:
         with open(metrics_path, "w") as f:
             f.write("step,eval_return,eval_length,train_episodes,seconds\n")
+        with open(os.path.join(args.out, "config.json"), "w") as f:
+            json.dump({"args": vars(args), "torch": torch.__version__,
+                       "env": bsac_env.library().bsac_env_version().decode()}, f, indent=1)
 
     start = time.time() - seconds
     while t < args.steps:
