@@ -5,6 +5,10 @@ implementation their mean, standard error and range, and an exact permutation te
 difference of the means; then both mean curves in one picture (gnuplot).
 
 Usage: compare.py --ours RUN... --torch RUN... --budget 300000 --out DIR [--title TEXT]
+                  [--reference-npy FILE... --reference-label TEXT]
+--reference-npy: published per-seed curves as the TD3 authors' repository keeps them
+(learning_curves/<task>/TD3_<task>-v1_<seed>.npy: evaluations every 5000 steps from step 0),
+scored and drawn the same way.
 Writes DIR/scores.csv, DIR/curves.csv, DIR/summary.md and DIR/curves.png. Needs numpy.
 """
 import argparse
@@ -28,6 +32,10 @@ def ours(folder):
 def torch_run(folder):
     with open(os.path.join(folder, "metrics.csv")) as f:
         return [(int(r["step"]), float(r["eval_return"])) for r in csv.DictReader(f)]
+
+
+def npy_run(path):
+    return [(5000 * i, float(r)) for i, r in enumerate(np.load(path))][1:]
 
 
 def score(evals, budget, last=5):
@@ -57,10 +65,14 @@ def main():
     p.add_argument("--budget", type=int, default=300000)
     p.add_argument("--out", required=True)
     p.add_argument("--title", default="TD3")
+    p.add_argument("--reference-npy", nargs="*", default=[])
+    p.add_argument("--reference-label", default="published")
     args = p.parse_args()
     os.makedirs(args.out, exist_ok=True)
     sets = {"bsac (C++)": [(f, ours(f)) for f in args.ours],
             "td3_torch.py (PyTorch)": [(f, torch_run(f)) for f in args.torch]}
+    if args.reference_npy:
+        sets[args.reference_label] = [(f, npy_run(f)) for f in args.reference_npy]
     scores = {k: [score(e, args.budget) for _, e in v] for k, v in sets.items()}
 
     with open(os.path.join(args.out, "scores.csv"), "w") as f:
@@ -78,8 +90,8 @@ def main():
         se = a.std(ddof=1) / np.sqrt(len(a)) if len(a) > 1 else float("nan")
         lines.append(f"| {k} | {len(a)} | {', '.join(f'{x:.0f}' for x in v)} | "
                      f"{a.mean():.0f} +- {se:.0f} | {a.min():.0f}-{a.max():.0f} |")
-    a, b = list(scores.values())
-    lines += ["", f"Difference of the means: {np.mean(a) - np.mean(b):+.0f}; exact two-sided "
+    a, b = list(scores.values())[:2]
+    lines += ["", f"bsac minus PyTorch, difference of the means: {np.mean(a) - np.mean(b):+.0f}; exact two-sided "
               f"permutation test over the {len(a) + len(b)} scores: p = {permutation_p(a, b):.2f}."]
     with open(os.path.join(args.out, "summary.md"), "w") as f:
         f.write("\n".join(lines) + "\n")
