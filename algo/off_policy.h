@@ -13,10 +13,13 @@
 namespace bsac::algo {
 
 // When the updates due (UpdatesDue) run: after every env step, or only after a step in which an
-// episode ended (any env's), all those due by then at once, so that the policy stays fixed
-// within an episode. The second is how the TD3 paper's code of its time trained
-// (`policy.train(replay_buffer, episode_timesteps)` at each episode's end) and SB3's
-// train_freq=(1, "episode"); both schedules make the same number of updates by an episode end.
+// episode ended (any env's, as SB3's train_freq=(1, "episode") counts them; with several envs
+// the others' policies then change mid-episode), all those due by then at once, so that with
+// one env the policy stays fixed within an episode. Both schedules make the same number of
+// updates by an episode's end. The second has the timing of the TD3 paper's code of its time
+// (`policy.train(replay_buffer, episode_timesteps)` at each episode's end); that code also
+// trained from its first episode on, random phase included, where ours counts updates from
+// learning_starts().
 enum class UpdateSchedule { kEveryStep, kEpisodeEnd };
 
 struct OffPolicySchedule {
@@ -39,9 +42,9 @@ SettingsTable<C>& AddOffPolicySettings(SettingsTable<C>& t, const std::string& b
            AtLeast(0.0))
       .Choice("update_schedule", &C::update_schedule,
               {{"step", UpdateSchedule::kEveryStep}, {"episode", UpdateSchedule::kEpisodeEnd}},
-              "when the updates due run: step (after every env step) or episode (at each "
-              "episode's end, all due by then; the policy is fixed within an episode, as in the "
-              "TD3 paper's code of its time)")
+              "when the updates due run: step (after every env step) or episode (after a step "
+              "in which an episode ended, all due by then: with one env the policy is fixed "
+              "within episodes, the timing of the TD3 paper's code of its time)")
       .Add("random_steps", &C::random_steps, "uniform-random steps before learning",
            AtLeast<int64_t>(0))
       .Add("hidden", &C::hidden, "hidden width of every network (multiple of 16)",

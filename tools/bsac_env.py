@@ -25,17 +25,24 @@ TERMINATED, TRUNCATED, DIVERGED = 1, 2, 4
 
 
 def find_library():
+    """$BSAC_ENV_LIBRARY, else the README's build folder (build/), else the only other build
+    folder that has one. Sanitizer builds' libraries do not load into a plain python3."""
     path = os.environ.get("BSAC_ENV_LIBRARY")
     if path:
         return path
     root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-    found = sorted(glob.glob(os.path.join(root, "build*", "vecenv", "libbsac_env.so")),
-                   key=os.path.getmtime, reverse=True)
+    default = os.path.join(root, "build", "vecenv", "libbsac_env.so")
+    if os.path.exists(default):
+        return default
+    found = glob.glob(os.path.join(root, "build*", "vecenv", "libbsac_env.so"))
+    if len(found) == 1:
+        return found[0]
     if not found:
         raise FileNotFoundError(
-            "libbsac_env.so not found: build the project (cmake --build build) or set "
-            "BSAC_ENV_LIBRARY to its path")
-    return found[0]
+            "libbsac_env.so not found: build the project (bash scripts/test.sh, or cmake "
+            "--build build) or set BSAC_ENV_LIBRARY to its path")
+    raise FileNotFoundError("several builds have libbsac_env.so (" + ", ".join(sorted(found)) +
+                            "); set BSAC_ENV_LIBRARY to the one to use")
 
 
 def load(library=None):
@@ -53,7 +60,7 @@ def load(library=None):
         "bsac_env_max_episode_steps": (ctypes.c_int, [env_p]),
         "bsac_env_dt": (ctypes.c_double, [env_p]),
         "bsac_env_action_bounds": (None, [env_p, f64_p, f64_p]),
-        "bsac_env_reset": (None, [env_p, f32_p]),
+        "bsac_env_reset": (ctypes.c_int, [env_p, f32_p]),
         "bsac_env_step": (ctypes.c_int, [env_p, f32_p, f32_p, f64_p]),
         "bsac_env_snapshot": (ctypes.c_size_t, [env_p, ctypes.c_char_p, ctypes.c_size_t]),
         "bsac_env_restore": (ctypes.c_int, [env_p, ctypes.c_char_p, ctypes.c_size_t]),
@@ -104,7 +111,8 @@ class Env:
         self._reward = ctypes.c_double()
 
     def reset(self):
-        self._lib.bsac_env_reset(self._env, _f32(self._obs))
+        if self._lib.bsac_env_reset(self._env, _f32(self._obs)) < 0:
+            raise RuntimeError(self._lib.bsac_env_last_error().decode())
         return self._obs.copy()
 
     def step(self, action):
@@ -123,6 +131,8 @@ class Env:
     def snapshot(self):
         """The env's whole state as bytes (restore() continues from it bit for bit)."""
         size = self._lib.bsac_env_snapshot(self._env, None, 0)
+        if size == 0:
+            raise RuntimeError(self._lib.bsac_env_last_error().decode())
         buf = ctypes.create_string_buffer(size)
         self._lib.bsac_env_snapshot(self._env, buf, size)
         return buf.raw

@@ -32,16 +32,25 @@ extern "C" {
 const char* bsac_env_last_error(void) { return last_error.c_str(); }
 
 const char* bsac_env_version(void) {
-  static const std::string version =
-      "bsac " BSAC_ENV_VERSION ", MuJoCo " +
-      bsac::vecenv::FormatMujocoVersion(bsac::vecenv::CurrentMujocoVersion().library);
+  static const std::string version = [] {
+    try {
+      return "bsac " BSAC_ENV_VERSION ", MuJoCo " +
+             bsac::vecenv::FormatMujocoVersion(bsac::vecenv::CurrentMujocoVersion().library);
+    } catch (const std::exception&) {
+      return std::string();
+    }
+  }();
   return version.c_str();
 }
 
 const char* bsac_env_task_names(void) {
   static const std::string names = [] {
     std::string s;
-    for (const std::string& n : bsac::vecenv::TaskNames()) s += (s.empty() ? "" : ",") + n;
+    try {
+      for (const std::string& n : bsac::vecenv::TaskNames()) s += (s.empty() ? "" : ",") + n;
+    } catch (const std::exception&) {
+      s.clear();
+    }
     return s;
   }();
   return names.c_str();
@@ -81,9 +90,15 @@ void bsac_env_action_bounds(const bsac_env* env, double* low, double* high) {
   }
 }
 
-void bsac_env_reset(bsac_env* env, float* obs) {
-  env->env->Reset(obs);
+int bsac_env_reset(bsac_env* env, float* obs) {
+  try {
+    env->env->Reset(obs);
+  } catch (const std::exception& e) {
+    env->ended = true;
+    return Fail(std::string("bsac_env_reset: ") + e.what());
+  }
   env->ended = false;
+  return 0;
 }
 
 int bsac_env_step(bsac_env* env, const float* action, float* obs, double* reward) {
@@ -98,7 +113,13 @@ int bsac_env_step(bsac_env* env, const float* action, float* obs, double* reward
                   std::to_string(action[j]) + "; actions must be finite");
     }
   }
-  const bsac::vecenv::StepResult r = env->env->Step(action, obs);
+  bsac::vecenv::StepResult r;
+  try {
+    r = env->env->Step(action, obs);
+  } catch (const std::exception& e) {
+    env->ended = true;  // MuJoCo's state after its error is not one to go on from
+    return Fail(std::string("bsac_env_step: ") + e.what() + "; reset the env to go on");
+  }
   *reward = r.reward;
   env->ended = r.terminated || r.truncated;
   return (r.terminated ? BSAC_ENV_TERMINATED : 0) | (r.truncated ? BSAC_ENV_TRUNCATED : 0) |
@@ -107,7 +128,13 @@ int bsac_env_step(bsac_env* env, const float* action, float* obs, double* reward
 
 size_t bsac_env_snapshot(const bsac_env* env, char* bytes, size_t capacity) {
   // One leading byte: whether the episode has ended (the wrapper's own state).
-  const std::string s = env->env->Snapshot();
+  std::string s;
+  try {
+    s = env->env->Snapshot();
+  } catch (const std::exception& e) {
+    Fail(std::string("bsac_env_snapshot: ") + e.what());
+    return 0;
+  }
   if (capacity >= s.size() + 1) {
     bytes[0] = env->ended ? 1 : 0;
     std::memcpy(bytes + 1, s.data(), s.size());
@@ -120,7 +147,7 @@ int bsac_env_restore(bsac_env* env, const char* bytes, size_t size) {
     return Fail("bsac_env_restore: not a bsac_env snapshot");
   }
   try {
-    env->env->Restore(std::string(bytes + 1, size - 1));
+    env->env->Restore(std::string(bytes + 1, size - 1));  // checks before it changes anything
   } catch (const std::exception& e) {
     return Fail(std::string("bsac_env_restore: ") + e.what());
   }

@@ -43,17 +43,18 @@ BSAC_ENV_API double bsac_env_dt(const bsac_env* env);
 /* low[A], high[A]: the actuators' control range. */
 BSAC_ENV_API void bsac_env_action_bounds(const bsac_env* env, double* low, double* high);
 
-/* Starts an episode; writes obs[O]. */
-BSAC_ENV_API void bsac_env_reset(bsac_env* env, float* obs);
+/* Starts an episode; writes obs[O]. 0, or -1 when MuJoCo reported an error. */
+BSAC_ENV_API int bsac_env_reset(bsac_env* env, float* obs);
 /* One step with action[A] in the env's units (unclipped, as gym passes it to MuJoCo). Writes
    obs[O] and *reward; returns the flags above. An episode that ended (terminated or truncated)
    must be reset before the next step. -1 for a non-finite action or a step after the end, with
-   nothing changed. */
+   nothing changed, or for an error MuJoCo reported during the step (then the env must be reset
+   before it steps again). No C++ exception leaves any of these functions. */
 BSAC_ENV_API int bsac_env_step(bsac_env* env, const float* action, float* obs, double* reward);
 
 /* The whole state of the env (simulation, episode counters, random stream) as bytes, for exact
    resume. Writes at most `capacity` bytes to `bytes` and returns the size of the snapshot: call
-   with capacity 0 to learn it. */
+   with capacity 0 to learn it; 0 on failure. */
 BSAC_ENV_API size_t bsac_env_snapshot(const bsac_env* env, char* bytes, size_t capacity);
 /* Continues from a snapshot of an env of the same task, bit for bit. -1 for bytes of another
    task or damaged bytes, with nothing changed. */

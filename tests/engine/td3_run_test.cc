@@ -46,6 +46,14 @@ TEST_P(Td3Run, TrainsEvaluatesAndResumesExactly) {
   const fs::path whole = FreshDir("td3run_whole_" + tag), cut = FreshDir("td3run_cut_" + tag);
   ASSERT_EQ(RunProcess(Args(run, whole)).exit_code, 0);
   const std::string last = (whole / "checkpoints" / "checkpoint-2000.h5").string();
+  if (std::string(run.schedule) == "episode") {
+    // The case this row is for: the checkpoint at 1000 falls inside an episode, with updates
+    // due (the every-step schedule has made 1000 - 500 + 1 by then).
+    const auto updates = io::H5File::Open((whole / "checkpoints" / "checkpoint-1000.h5").string())
+                             .GetInt("counters", "updates");
+    EXPECT_LT(updates, 501);
+    EXPECT_GT(updates, 0);
+  }
   EXPECT_EQ(io::H5File::Open(last).GetString("/", "algorithm"), algo);
   EXPECT_TRUE(io::H5File::Open(last).Exists("actor_target"));
 
