@@ -41,10 +41,7 @@ void OffPolicyLearner::Learn(int64_t steps) {
   if (replay_->size() < schedule_.batch) return;
   // A checkpoint is written after Learn, so the flag never needs saving: a resumed run starts
   // with an Observe.
-  if (schedule_.update_schedule == UpdateSchedule::kEpisodeEnd) {
-    if (!episode_ended_) return;
-    episode_ended_ = false;
-  }
+  if (schedule_.update_schedule == UpdateSchedule::kEpisodeEnd && !episode_ended_) return;
   const int64_t target =
       UpdatesDue(steps, learning_starts(), replay_->num_envs(), schedule_.updates_per_step);
   while (updates() < target) {

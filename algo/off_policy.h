@@ -80,7 +80,7 @@ class OffPolicyLearner : public Learner {
  private:
   OffPolicySchedule schedule_;
   int action_size_ = 0;
-  bool episode_ended_ = false;  // in the last Observe; read (and cleared) by Learn
+  bool episode_ended_ = false;  // some env's episode ended in the last Observe
   std::unique_ptr<ReplayBuffer> replay_;
   ReplayBatch batch_;
 };
