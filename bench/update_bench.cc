@@ -12,9 +12,18 @@
 // (multiply-adds x 2 of every forward and backward pass) x batch. Act/ rows: weight_stream_us
 // (the floor: the actor's weights read once on one thread), floor_ratio (the timed loop over
 // that floor) and paired_ratio (the same ratio from interleaved pairs, ActProbe::FloorRatio).
+// Two-thread Update rows also report machine_scaling: what the bare FMA loop gained from a
+// second thread in wall time just before and just after the row (the lower of the two). A
+// reading well under 2 says the machine, not the update, lacked the second core then (a shared
+// host can take a VM's vCPU away for seconds without the guest seeing steal time).
 #include <benchmark/benchmark.h>
+#include <sched.h>
 
+#include <algorithm>
+#include <atomic>
+#include <chrono>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "algo/shard_arena.h"
@@ -33,6 +42,55 @@ struct Task {
 
 double g_peak[3] = {0, 0, 0};  // by thread count
 
+// Pins the calling thread to one CPU (sched_setaffinity of thread 0 = the caller).
+bool PinTo(int cpu) {
+  cpu_set_t one;
+  CPU_ZERO(&one);
+  CPU_SET(cpu, &one);
+  return sched_setaffinity(0, sizeof(one), &one) == 0;
+}
+
+// Wall-clock speed-up of the FMA loop on two threads over one (median of 5 interleaved pairs,
+// about 0.3 s in all), each thread pinned to its own CPU for the measurement. Wall time, not
+// CPU time: a vCPU the host has descheduled still accrues CPU time in the guest. Pinned: a new
+// thread on a busy machine can share its parent's core for tens of milliseconds before the
+// load balancer moves it, which would read as a missing core. 0 when fewer than 2 CPUs are ours.
+double MachineScaling() {
+  cpu_set_t allowed;
+  if (sched_getaffinity(0, sizeof(allowed), &allowed) != 0) return 0.0;
+  std::vector<int> cpus;
+  for (int c = 0; c < CPU_SETSIZE && cpus.size() < 2; ++c) {
+    if (CPU_ISSET(c, &allowed)) cpus.push_back(c);
+  }
+  if (cpus.size() < 2 || !PinTo(cpus[0])) return 0.0;
+  using Clock = std::chrono::steady_clock;
+  constexpr int64_t kIterations = int64_t{1} << 22;
+  std::vector<double> ratios;
+  for (int pair = 0; pair < 5; ++pair) {
+    auto start = Clock::now();
+    kernels::FmaChains(kIterations);
+    const double one = std::chrono::duration<double>(Clock::now() - start).count();
+    std::atomic<int> arrived{0};
+    std::thread other([&arrived, cpu = cpus[1]] {
+      PinTo(cpu);
+      arrived.fetch_add(1);
+      while (arrived.load() < 2) {
+      }
+      kernels::FmaChains(kIterations);
+    });
+    arrived.fetch_add(1);
+    while (arrived.load() < 2) {
+    }
+    start = Clock::now();
+    kernels::FmaChains(kIterations);
+    other.join();
+    ratios.push_back(2.0 * one / std::chrono::duration<double>(Clock::now() - start).count());
+  }
+  sched_setaffinity(0, sizeof(allowed), &allowed);
+  std::nth_element(ratios.begin(), ratios.begin() + 2, ratios.end());
+  return ratios[2];
+}
+
 // Arguments batch, threads; shard: the learner's shard size (0: its default).
 void UpdateRow(benchmark::State& state, const std::string& preset, Task task,
                const std::string& variant, int shard) {
@@ -42,7 +100,13 @@ void UpdateRow(benchmark::State& state, const std::string& preset, Task task,
     state.SkipWithError(error.c_str());
     return;
   }
+  const double scaling_before = threads == 2 ? MachineScaling() : 0.0;
   for (auto _ : state) probe.Update();
+  if (threads == 2) {
+    // The probe's pool may spin a little after its last task; let it sleep first.
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    state.counters["machine_scaling"] = std::min(scaling_before, MachineScaling());
+  }
   const double flops = probe.FlopsPerUpdate();
   state.counters["updates_per_s"] = benchmark::Counter(static_cast<double>(state.iterations()),
                                                        benchmark::Counter::kIsRate);
