@@ -5,6 +5,13 @@
 #            learning_curve.png (plot.cc, gnuplot), checkpoints; `bsac bench` (bench.cc) runs
 #            the measurement cores of perf/ and the trainer.
 configure_file(version.h.in ${CMAKE_CURRENT_BINARY_DIR}/include/engine/version.h @ONLY)
+# The source's commit, looked up at every build (run records and checkpoints name it).
+set(BSAC_GIT_COMMIT_CC ${CMAKE_CURRENT_BINARY_DIR}/git_commit.cc)
+add_custom_target(bsac_git_commit
+  COMMAND ${CMAKE_COMMAND} -DSRC=${PROJECT_SOURCE_DIR} -DOUT=${BSAC_GIT_COMMIT_CC}
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/git_commit.cmake
+  BYPRODUCTS ${BSAC_GIT_COMMIT_CC}
+  COMMENT "Looking up the source's git commit")
 
 add_library(engine STATIC
   bench.cc
@@ -16,6 +23,7 @@ add_library(engine STATIC
   metrics.cc
   plot.cc
   policy.cc
+  provenance.cc
   progress.cc
   replay_io.cc
   report.cc
@@ -24,7 +32,9 @@ add_library(engine STATIC
   sweep.cc
   trainer.cc
   trainer_state.cc
+  ${BSAC_GIT_COMMIT_CC}
 )
+add_dependencies(engine bsac_git_commit)
 target_include_directories(engine PUBLIC ${PROJECT_SOURCE_DIR}
                                   PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/include)
 target_link_libraries(engine PUBLIC vecenv algo io kernels

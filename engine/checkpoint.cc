@@ -6,6 +6,8 @@
 #include <stdexcept>
 
 #include "engine/version.h"
+#include "kernels/gemm.h"
+#include "kernels/isa.h"
 #include "io/h5_file.h"
 
 namespace bsac::engine {
@@ -212,6 +214,10 @@ void SaveCheckpoint(const std::string& path, algo::Learner& learner,
     f.SetString("/", "algorithm", info.algorithm);
     f.SetString("/", "engine_version", info.engine_version);
     f.SetString("/", "mujoco_version", info.mujoco_version);
+    // Of the program writing this file (sessions.toml keeps every session's).
+    f.SetString("/", "engine_commit", GitCommit());
+    f.SetString("/", "kernels", kernels::IsaName(kernels::ActiveIsa()));
+    f.SetString("/", "blas_core", kernels::BlasCoreName());
     f.SetInt("/", "text_checksum", TextChecksum(Texts(info)));
 
     f.CreateGroup("task");

@@ -27,8 +27,8 @@ namespace bsac::engine {
 namespace {
 
 std::string VersionText(const vecenv::MujocoVersion& mujoco) {
-  return fmt::format("bsac {} ({} build, {})\nMuJoCo {}\nkernels: {}\n", kEngineVersion,
-                     kBuildType, kCompiler, vecenv::FormatMujocoVersion(mujoco.library),
+  return fmt::format("bsac {} ({} build, {}, commit {})\nMuJoCo {}\nkernels: {}\n", kEngineVersion,
+                     kBuildType, kCompiler, GitCommit(), vecenv::FormatMujocoVersion(mujoco.library),
                      kernels::IsaDescription());
 }
 

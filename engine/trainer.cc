@@ -21,6 +21,7 @@
 #include "engine/metrics.h"
 #include "engine/plot.h"
 #include "engine/progress.h"
+#include "engine/provenance.h"
 #include "engine/replay_io.h"
 #include "engine/signals.h"
 #include "engine/trainer_state.h"
@@ -186,6 +187,18 @@ void Trainer::OpenOutputs() {
                                                 s.config.keep_checkpoints);
 }
 
+void Trainer::NoteSession(const std::string& action) {
+  State& s = *s_;
+  std::string note;
+  try {
+    note = RecordSession(s.dir(), action, s.step, s.config.ResolvedThreads());
+  } catch (const std::exception& e) {
+    note = fmt::format("bsac: the session is not recorded: {}", e.what());  // training goes on
+  }
+  if (!note.empty()) s.progress->Message(note, 0);
+  if (const std::string blas = BlasOverrideNote(); !blas.empty()) s.progress->Message(blas);
+}
+
 int Trainer::Run() {
   State& s = *s_;
   const RunConfig& c = s.config;
@@ -211,6 +224,7 @@ int Trainer::Run() {
   const std::string structure = s.learner->StructureToml();
   if (!structure.empty()) std::ofstream(s.dir() / "bsn.toml") << structure;
   OpenOutputs();
+  NoteSession("train");
   s.pool->Reset();
   std::copy(s.pool->obs().begin(), s.pool->obs().end(), s.obs.begin());
   s.progress->Message(fmt::format("bsac: training {} on {}, {} steps, seed {}, {} env(s), {} "
@@ -546,6 +560,7 @@ int Trainer::Resume(const std::string& run_dir, std::FILE* log, int threads_over
   } catch (const WriteFailure& e) {
     return t.WriteFailed(e.what());  // exit 4, as when a running session cannot write
   }
+  t.NoteSession("resume");
   s.progress->Message(fmt::format(
       "bsac: resuming {} from {} at step {} of {}{}", run_dir, *latest, s.step, config.steps,
       replay == nullptr ? " (the checkpoint holds the learner's whole state: the run continues "

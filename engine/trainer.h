@@ -63,6 +63,8 @@ class Trainer {
   int Iterate();             // the loop's body; throws WriteFailure
   void Build();
   void OpenOutputs();
+  // Appends this session to sessions.toml (engine/provenance.h) and logs its notes.
+  void NoteSession(const std::string& action);
   void Collect();
   bool Learn();              // false: diverged (reported)
   void RecordEpisodes();

@@ -19,7 +19,11 @@
 #include "engine/checkpoint.h"
 #include "engine/checkpoint_keeper.h"
 #include "engine/config.h"
+#include "io/h5_file.h"
+#include "kernels/isa.h"
 #include "tests/support/process.h"
+
+#include <toml++/toml.h>
 
 extern char** environ;
 
@@ -370,6 +374,75 @@ TEST(Resume, AFolderWithoutACheckpointIsAClearError) {
   r = RunProcess({BsacBinary(), "resume", dir.string()});
   EXPECT_NE(r.exit_code, 0);
   EXPECT_NE(r.err.find("no checkpoint"), std::string::npos) << r.err;
+}
+
+// Every start and resume appends a [[session]] to sessions.toml, read here by toml++: the action,
+// the step it began at, the commit `bsac --version` names, the kernels and OpenBLAS core in use.
+// A resume under another kernel set says the run is no longer bit-identical; OPENBLAS_CORETYPE
+// gets a note; an unreadable sessions.toml is appended to, not replaced, and stops nothing.
+TEST(Resume, SessionsFileRecordsEveryStartAndResume) {
+  const fs::path run = Fresh("resume_sessions");
+  std::vector<std::string> train = TrainArgs(run, 1000);
+  train.insert(train.begin(), {"/usr/bin/env", "-u", "OPENBLAS_CORETYPE"});
+  const auto first = RunProcess(train);
+  ASSERT_EQ(first.exit_code, 0) << first.err << first.out;
+  EXPECT_EQ(first.out.find("OPENBLAS_CORETYPE="), std::string::npos) << first.out;
+  const auto version = RunProcess({BsacBinary(), "--version"});
+  const size_t at = version.out.find("commit ");
+  ASSERT_NE(at, std::string::npos) << version.out;
+  const std::string commit = version.out.substr(at + 7, version.out.find(')', at) - at - 7);
+  EXPECT_FALSE(commit.empty());
+
+  const std::string current = kernels::IsaName(kernels::ActiveIsa());
+  std::string other;
+  for (kernels::Isa isa : kernels::SupportedIsas()) {
+    if (kernels::IsaName(isa) != current) other = kernels::IsaName(isa);
+  }
+  ASSERT_NO_FATAL_FAILURE(PlanSteps(run, 1000, 1500));
+  std::vector<std::string> resume = {"/usr/bin/env", "OPENBLAS_CORETYPE=Prescott", BsacBinary(),
+                                     "resume", run.string()};
+  if (!other.empty()) resume.insert(resume.begin() + 1, "BSAC_ISA=" + other);
+  const auto second = RunProcess(resume);
+  ASSERT_EQ(second.exit_code, 0) << second.err << second.out;
+  const std::string said = second.out + second.err;
+  EXPECT_NE(said.find("OPENBLAS_CORETYPE=Prescott"), std::string::npos) << said;
+  EXPECT_NE(said.find("not bit-identical"), std::string::npos) << said;  // the core changed
+
+  const toml::table file = toml::parse_file((run / "sessions.toml").string());
+  const toml::array* sessions = file["session"].as_array();
+  ASSERT_NE(sessions, nullptr);
+  ASSERT_EQ(sessions->size(), 2u);
+  const toml::table& a = *sessions->get(0)->as_table();
+  const toml::table& b = *sessions->get(1)->as_table();
+  EXPECT_EQ(a["action"].value_or(std::string()), "train");
+  EXPECT_EQ(a["from_step"].value_or(int64_t{-1}), 0);
+  EXPECT_EQ(a["commit"].value_or(std::string()), commit);
+  EXPECT_EQ(a["kernels"].value_or(std::string()), current);
+  EXPECT_EQ(a["openblas_coretype"].value_or(std::string("?")), "");
+  EXPECT_EQ(a["threads"].value_or(int64_t{0}), 2);
+  EXPECT_TRUE(a["started"].is_date_time());
+  EXPECT_EQ(b["action"].value_or(std::string()), "resume");
+  EXPECT_EQ(b["from_step"].value_or(int64_t{-1}), 1000);
+  EXPECT_EQ(b["kernels"].value_or(std::string()), other.empty() ? current : other);
+  EXPECT_EQ(b["blas_core"].value_or(std::string()), "Prescott");
+  EXPECT_EQ(b["openblas_coretype"].value_or(std::string()), "Prescott");
+  EXPECT_NE(a["blas_core"].value_or(std::string()), "Prescott");
+  {  // The newest checkpoint names the program that wrote it (docs/checkpoint-format.md).
+    const io::H5File f = io::H5File::Open(*CheckpointKeeper::Latest((run / "checkpoints").string()));
+    EXPECT_EQ(f.GetString("/", "engine_commit"), commit);
+    EXPECT_EQ(f.GetString("/", "kernels"), other.empty() ? current : other);
+    EXPECT_EQ(f.GetString("/", "blas_core"), "Prescott");
+  }
+
+  const std::string damaged = "[[session]\nnot toml at all\n";
+  std::ofstream(run / "sessions.toml") << damaged;
+  ASSERT_NO_FATAL_FAILURE(PlanSteps(run, 1500, 1600));
+  const auto third = RunProcess({BsacBinary(), "resume", run.string()});
+  ASSERT_EQ(third.exit_code, 0) << third.err << third.out;
+  EXPECT_NE((third.out + third.err).find("cannot read"), std::string::npos) << third.out << third.err;
+  const std::string after = Read(run / "sessions.toml");
+  EXPECT_EQ(after.rfind(damaged, 0), 0u) << after;
+  EXPECT_NE(after.find("from_step = 1500", damaged.size()), std::string::npos) << after;
 }
 
 }  // namespace
