@@ -10,7 +10,9 @@ from an AVX-512 Zen 5). The goals ("one core, fully used"; "one binary for every
     comparing two spreads below it compares noise). Each two-thread row reports the
     machine's own two-thread scaling of a bare FMA loop just before and after it
     (machine_scaling); a reading taken while that was under 1.9 (a shared host taking a vCPU
-    away) is measured again, up to --retries times, and the table says so;
+    away) is measured again, up to --retries times, and the table says so. The same probe
+    times a cache line's round trip between the two CPUs (core_to_core_ns): a host that places
+    the vCPUs further apart raises it, and the update's two-thread gain falls with it;
   - batch 1024, one thread: >= 0.8 of the peak;
   - end to end (`bsac bench`, 1 env, 1 thread): >= 0.95 of the update-only rate;
   - batch-1 actor, hopper-3p and humanoid-5p, under each SIMD kernel set the CPU has (avx512,
@@ -87,7 +89,7 @@ def update_rows(bench, out, rounds, retries):
             frac.setdefault(key, []).append(b["peak_frac"])
             rate.setdefault(key, []).append(b["updates_per_s"])
             if scaling is not None:
-                machine.setdefault(key, []).append(scaling)
+                machine.setdefault(key, []).append((scaling, b.get("core_to_core_ns", float("nan"))))
     return frac, rate, machine, notes
 
 
@@ -157,7 +159,7 @@ def main():
           f"overrides unset. Made by `bench/goals.py --rounds {args.rounds}`.",
           "",
           f"| row | 1 thread, batch 256 (>= 0.75) | 2 threads / 1 (>= 1.8) | spread 2 threads <= max(1 thread, {NOISE_FLOOR:.0%}) | "
-          f"1 thread, batch 1024 (>= 0.8) | machine's 2-thread FMA scaling (quiet >= {QUIET_SCALING}) |",
+          f"1 thread, batch 1024 (>= 0.8) | machine: 2-thread FMA scaling (quiet >= {QUIET_SCALING}) / core-to-core round trip |",
           "|---|---|---|---|---|---|"]
     failed = []
     tasks = sorted({(k[0], k[1]) for k in frac}, key=lambda t: (ROWS.index(t[0]), t[1]))
@@ -183,7 +185,7 @@ def main():
                   (f"{spread(two):.1%} vs {spread(one_rate):.1%} {verdict(ok[2])}" if stable is not None
                    else "n/a (one round)") +
                   f" | {', '.join(f'{v:.2f}' for v in big)} {verdict(ok[3])} | "
-                  f"{', '.join(f'{v:.2f}' for v in quiet) or 'not reported'} |")
+                  f"{', '.join(f'{v:.2f} / {ns:.0f} ns' for v, ns in quiet) or 'not reported'} |")
     retried = [f"{k[0]} {k[1]} {n}" for k, ns in sorted(notes.items()) for n in ns]
     if retried:
         md += ["", "Two-thread rows measured again because the machine itself did not scale: " +

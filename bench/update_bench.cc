@@ -15,7 +15,10 @@
 // Two-thread Update rows also report machine_scaling: what the bare FMA loop gained from a
 // second thread in wall time just before and just after the row (the lower of the two). A
 // reading well under 2 says the machine, not the update, lacked the second core then (a shared
-// host can take a VM's vCPU away for seconds without the guest seeing steal time).
+// host can take a VM's vCPU away for seconds without the guest seeing steal time). And
+// core_to_core_ns: the round trip of a cache line between the two CPUs (the higher of the two
+// readings), which a host can change by placing the vCPUs on cores further apart; the update's
+// two-thread gain falls with it while the FMA loop's does not (bench/README.md).
 #include <benchmark/benchmark.h>
 #include <sched.h>
 
@@ -50,45 +53,64 @@ bool PinTo(int cpu) {
   return sched_setaffinity(0, sizeof(one), &one) == 0;
 }
 
-// Wall-clock speed-up of the FMA loop on two threads over one (median of 5 interleaved pairs,
-// about 0.3 s in all), each thread pinned to its own CPU for the measurement. Wall time, not
-// CPU time: a vCPU the host has descheduled still accrues CPU time in the guest. Pinned: a new
-// thread on a busy machine can share its parent's core for tens of milliseconds before the
-// load balancer moves it, which would read as a missing core. 0 when fewer than 2 CPUs are ours.
-double MachineScaling() {
+struct MachineProbe {
+  double scaling = 0;        // wall-clock speed-up of the FMA loop on two threads over one
+  double round_trip_ns = 0;  // a cache line's round trip between the two CPUs
+};
+
+// The median of 5 interleaved FMA pairs (about 0.3 s in all) and of 5 ping-pong bursts, each
+// thread pinned to its own CPU. Wall time, not CPU time: a vCPU the host has descheduled still
+// accrues CPU time in the guest. Pinned: a new thread on a busy machine can share its parent's
+// core for tens of milliseconds before the load balancer moves it, which would read as a
+// missing core. Zeros when fewer than 2 CPUs are ours.
+MachineProbe ProbeMachine() {
   cpu_set_t allowed;
-  if (sched_getaffinity(0, sizeof(allowed), &allowed) != 0) return 0.0;
+  if (sched_getaffinity(0, sizeof(allowed), &allowed) != 0) return {};
   std::vector<int> cpus;
   for (int c = 0; c < CPU_SETSIZE && cpus.size() < 2; ++c) {
     if (CPU_ISSET(c, &allowed)) cpus.push_back(c);
   }
-  if (cpus.size() < 2 || !PinTo(cpus[0])) return 0.0;
+  if (cpus.size() < 2 || !PinTo(cpus[0])) return {};
   using Clock = std::chrono::steady_clock;
+  const auto median = [](std::vector<double> v) {
+    std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+    return v[v.size() / 2];
+  };
   constexpr int64_t kIterations = int64_t{1} << 22;
-  std::vector<double> ratios;
+  constexpr int kRoundTrips = 20000;
+  std::vector<double> ratios, trips;
   for (int pair = 0; pair < 5; ++pair) {
     auto start = Clock::now();
     kernels::FmaChains(kIterations);
     const double one = std::chrono::duration<double>(Clock::now() - start).count();
-    std::atomic<int> arrived{0};
-    std::thread other([&arrived, cpu = cpus[1]] {
+    // The ball: odd values are the main thread's serves, even ones the other's returns.
+    alignas(64) std::atomic<int> ball{0};
+    std::thread other([&ball, cpu = cpus[1]] {
       PinTo(cpu);
-      arrived.fetch_add(1);
-      while (arrived.load() < 2) {
+      for (int i = 0; i < kRoundTrips; ++i) {
+        while (ball.load(std::memory_order_acquire) != 2 * i + 1) {
+        }
+        ball.store(2 * i + 2, std::memory_order_release);
+      }
+      while (ball.load(std::memory_order_acquire) != -1) {  // the main thread saw the last
       }
       kernels::FmaChains(kIterations);
     });
-    arrived.fetch_add(1);
-    while (arrived.load() < 2) {
+    start = Clock::now();
+    for (int i = 0; i < kRoundTrips; ++i) {
+      ball.store(2 * i + 1, std::memory_order_release);
+      while (ball.load(std::memory_order_acquire) != 2 * i + 2) {
+      }
     }
+    trips.push_back(std::chrono::duration<double>(Clock::now() - start).count() * 1e9 / kRoundTrips);
+    ball.store(-1, std::memory_order_release);  // both start the FMA loop
     start = Clock::now();
     kernels::FmaChains(kIterations);
     other.join();
     ratios.push_back(2.0 * one / std::chrono::duration<double>(Clock::now() - start).count());
   }
   sched_setaffinity(0, sizeof(allowed), &allowed);
-  std::nth_element(ratios.begin(), ratios.begin() + 2, ratios.end());
-  return ratios[2];
+  return {median(ratios), median(trips)};
 }
 
 // Arguments batch, threads; shard: the learner's shard size (0: its default).
@@ -100,12 +122,14 @@ void UpdateRow(benchmark::State& state, const std::string& preset, Task task,
     state.SkipWithError(error.c_str());
     return;
   }
-  const double scaling_before = threads == 2 ? MachineScaling() : 0.0;
+  const MachineProbe before = threads == 2 ? ProbeMachine() : MachineProbe{};
   for (auto _ : state) probe.Update();
   if (threads == 2) {
     // The probe's pool may spin a little after its last task; let it sleep first.
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
-    state.counters["machine_scaling"] = std::min(scaling_before, MachineScaling());
+    const MachineProbe after = ProbeMachine();
+    state.counters["machine_scaling"] = std::min(before.scaling, after.scaling);
+    state.counters["core_to_core_ns"] = std::max(before.round_trip_ns, after.round_trip_ns);
   }
   const double flops = probe.FlopsPerUpdate();
   state.counters["updates_per_s"] = benchmark::Counter(static_cast<double>(state.iterations()),

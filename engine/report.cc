@@ -40,6 +40,7 @@ struct Run {
   std::vector<double> eval_step, eval_return;
   std::vector<double> train_episode_step, train_return;  // in episode order
   std::vector<double> row_step, row_wall;                 // every row: step, wall seconds
+  std::string ran_on;                                     // from sessions.toml (RanOn)
   double last_eval_step() const { return eval_step.empty() ? 0 : eval_step.back(); }
 };
 
@@ -56,6 +57,33 @@ void ReadRun(const fs::path& csv, Run& run) {
       run.train_return.push_back(r.value);
     }
   }
+}
+
+// Where a run ran, from its sessions.toml (engine/provenance.h): "CPU, kernels / OpenBLAS
+// core, commit", one entry per change, each from the step it began at.
+std::string RanOn(const fs::path& file) {
+  if (!fs::exists(file)) return "not recorded";
+  toml::table sessions;
+  try {
+    sessions = toml::parse(ReadText(file), file.string());
+  } catch (const std::exception&) {
+    return "sessions.toml unreadable";
+  }
+  const toml::array* list = sessions["session"].as_array();
+  if (list == nullptr || list->empty()) return "sessions.toml has no sessions";
+  std::string text, last;
+  for (const auto& node : *list) {
+    const toml::table* t = node.as_table();
+    if (t == nullptr) continue;
+    const auto field = [t](const char* key) { return (*t)[key].value_or(std::string("?")); };
+    const std::string where = fmt::format("{}, {} / {}, {}", field("cpu"), field("kernels"),
+                                          field("blas_core"), field("commit"));
+    if (where == last) continue;
+    text += fmt::format("{}{} (from step {})", text.empty() ? "" : "; ", where,
+                        (*t)["from_step"].value_or(int64_t{0}));
+    last = where;
+  }
+  return text;
 }
 
 }  // namespace
@@ -451,6 +479,7 @@ std::string WriteReport(const ReportOptions& o) {
     r.name = f.filename().string();
     ApplyToml(ReadText(f / "config.toml"), (f / "config.toml").string(), r.config);
     ReadRun(f / "metrics.csv", r);
+    r.ran_on = RanOn(f / "sessions.toml");
     runs.push_back(std::move(r));
   }
   if (runs.empty()) {
@@ -622,12 +651,15 @@ std::string WriteReport(const ReportOptions& o) {
   if (!unmatched.empty()) {
     md += "\n## Comparisons that match no group here\n\n" + unmatched;
   }
-  md += "\n## Runs\n\n| run | task | last evaluation step | planned steps | wall h |\n"
-        "|---|---|---|---|---|\n";
+  md += "\n## Runs\n\nRan on: the CPU, kernel set / OpenBLAS core and commit of each start and "
+        "resume (the run's sessions.toml); runs under other kernels are equally valid seeds, not "
+        "bit-identical ones, and their wall hours are not comparable.\n\n"
+        "| run | task | last evaluation step | planned steps | wall h | ran on |\n"
+        "|---|---|---|---|---|---|\n";
   for (const Run& r : runs) {
-    md += fmt::format("| {} | {} | {:.0f} | {} | {:.2f} |\n", r.name, r.config.env,
+    md += fmt::format("| {} | {} | {:.0f} | {} | {:.2f} | {} |\n", r.name, r.config.env,
                       r.last_eval_step(), r.config.steps,
-                      r.row_wall.empty() ? 0.0 : r.row_wall.back() / 3600);
+                      r.row_wall.empty() ? 0.0 : r.row_wall.back() / 3600, r.ran_on);
   }
   const fs::path report = out / "report.md";
   std::ofstream(report) << md;

@@ -7,7 +7,7 @@ bsac_test(resume_test resume_test.cc engine tomlplusplus::tomlplusplus)
 bsac_test(rollout_test rollout_test.cc engine)
 bsac_test(bench_test bench_test.cc engine)
 bsac_test(learner_interface_test learner_interface_test.cc engine)
-bsac_test(report_test report_test.cc engine)
+bsac_test(report_test report_test.cc engine fmt::fmt)
 bsac_test(sweep_test sweep_test.cc engine io)
 if(BSAC_MPI)
   # Open MPI's own allocations are reported as leaks under LeakSanitizer: Release pass only.

@@ -1,6 +1,7 @@
 #include "engine/report.h"
 
 #include <gtest/gtest.h>
+#include <fmt/format.h>
 
 #include <cmath>
 #include <filesystem>
@@ -140,6 +141,16 @@ TEST(Report, SyntheticRunsGiveTheirKnownMeans) {
   make("sac-s1", "sac", 1, 2000, 4);
   make("bsac-s0", "hopper-3p", 0, 500, 4);
   make("bsac-s1", "hopper-3p", 1, 700, 2);  // stopped at 10k
+  // Where the runs ran (sessions.toml): a kernel change shows with its step, a repeat of the
+  // same machine does not; a run without the file says so.
+  const auto session = [](const char* kernels, const char* core, int step) {
+    return fmt::format("[[session]]\nfrom_step = {}\ncpu = 'Zen'\nkernels = '{}'\nblas_core = '{}'\n"
+                       "commit = 'abc1234'\n\n", step, kernels, core);
+  };
+  std::ofstream(dir / "sac-s0" / "sessions.toml")
+      << session("avx512", "Haswell", 0) << session("avx512", "Haswell", 5000)
+      << session("avx512", "Cooperlake", 12000);
+  std::ofstream(dir / "sac-s1" / "sessions.toml") << "[[session]\n";
   ReportOptions o;
   o.dir = dir.string();
   o.budgets = {10000, 20000};
@@ -155,6 +166,16 @@ TEST(Report, SyntheticRunsGiveTheirKnownMeans) {
   EXPECT_NE(md.find("| bsac | 2 | incomplete: 1 of 2 seeds reached 20k |"), std::string::npos) << md;
   EXPECT_TRUE(fs::exists(dir / "report" / "Hopper-v2-eval.png"));
   EXPECT_TRUE(fs::exists(dir / "report" / "Hopper-v2-train.png"));
+  EXPECT_NE(md.find("| sac-s0 | Hopper-v2 | 20000 | 20000 | 0.01 | Zen, avx512 / Haswell, abc1234 "
+                    "(from step 0); Zen, avx512 / Cooperlake, abc1234 (from step 12000) |"),
+            std::string::npos)
+      << md;
+  EXPECT_NE(md.find("| sac-s1 | Hopper-v2 | 20000 | 20000 | 0.01 | sessions.toml unreadable |"),
+            std::string::npos)
+      << md;
+  EXPECT_NE(md.find("| bsac-s0 | Hopper-v2 | 20000 | 20000 | 0.01 | not recorded |"),
+            std::string::npos)
+      << md;
 
   // A comparison from grid.toml: at 10k BSAC's 500, 700 against SAC's 1000, 2000; at 20k BSAC
   // is short of seeds, which the row says. A group with no runs is named, not an error.
