@@ -4,7 +4,8 @@
 // Rows: {sac, every paper preset} on its task's sizes (Hopper O=11 A=3, Walker2d O=17 A=6,
 // Humanoid O=376 A=17) x batch {256, 1024} x threads {1, 2}; hidden 2 x 256 everywhere; the
 // V-network variant (UpdateV/) for the paper's presets at batch 256; and Act/: the whole actor
-// at batch 1; UpdateShard/: one thread with other shard sizes than the default (128 at batch
+// at batch 1; CrossCoreRead/: reading bytes another CPU has just written against bytes this
+// one wrote; UpdateShard/: one thread with other shard sizes than the default (128 at batch
 // 256, 256 at 1024: BsacLearner::AutoShardSize), what the fixed shards cost at one thread. The measurement cores are
 // perf/update_probe.h.
 // Counters: updates_per_s, GFLOPS (declared flops of one update / wall time), peak_frac
@@ -177,6 +178,65 @@ void BM_Act(benchmark::State& state, const std::string& preset, const std::strin
   state.SetLabel(preset + " " + env);
 }
 
+// Reading `bytes` that another CPU has just written (cross:1) or that this one has (cross:0):
+// what a two-thread update pays to move gradients and weights between its cores. The writer is
+// pinned to the second CPU and the reader to the first (as ProbeMachine); only the read is
+// timed. Counters: us_per_mb, and core_to_core_ns at the time.
+void BM_CrossCoreRead(benchmark::State& state) {
+  const size_t n = static_cast<size_t>(state.range(0)) / sizeof(float);
+  const bool cross = state.range(1) != 0;
+  cpu_set_t allowed;
+  sched_getaffinity(0, sizeof(allowed), &allowed);
+  std::vector<int> cpus;
+  for (int c = 0; c < CPU_SETSIZE && cpus.size() < 2; ++c) {
+    if (CPU_ISSET(c, &allowed)) cpus.push_back(c);
+  }
+  if (cpus.size() < 2) {
+    state.SkipWithError("needs two CPUs");
+    return;
+  }
+  const double round_trip = ProbeMachine().round_trip_ns;
+  std::vector<float> buffer(n, 1.0f);
+  std::atomic<int> turn{0};  // odd: the writer's turn; even: the reader's; -1: stop
+  std::thread writer([&] {
+    PinTo(cpus[1]);
+    for (int k = 1;; k += 2) {
+      int t;
+      while ((t = turn.load(std::memory_order_acquire)) != k && t != -1) {
+      }
+      if (t == -1) return;
+      for (size_t i = 0; i < n; ++i) buffer[i] += 1.0f;
+      turn.store(k + 1, std::memory_order_release);
+    }
+  });
+  PinTo(cpus[0]);
+  float sink = 0;
+  int k = 1;
+  for (auto _ : state) {
+    if (cross) {
+      turn.store(k, std::memory_order_release);
+      while (turn.load(std::memory_order_acquire) != k + 1) {
+      }
+      k += 2;
+    } else {
+      for (size_t i = 0; i < n; ++i) buffer[i] += 1.0f;
+    }
+    const auto start = std::chrono::steady_clock::now();
+    sink += kernels::StreamSum(buffer.data(), static_cast<int64_t>(n));
+    state.SetIterationTime(
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+  }
+  turn.store(-1, std::memory_order_release);
+  writer.join();
+  sched_setaffinity(0, sizeof(allowed), &allowed);
+  benchmark::DoNotOptimize(sink);
+  // Time / value, with value = MB read x 1e-6: microseconds per MB.
+  state.counters["us_per_mb"] = benchmark::Counter(
+      static_cast<double>(state.iterations()) * static_cast<double>(state.range(0)) * 1e-12,
+      benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+  state.counters["core_to_core_ns"] = round_trip;
+}
+
 void RegisterAll() {
   const Task hopper{"Hopper", 11, 3}, walker{"Walker2d", 17, 6}, humanoid{"Humanoid", 376, 17};
   const std::vector<std::pair<std::string, Task>> rows = {
@@ -231,6 +291,11 @@ void RegisterAll() {
         ->UseRealTime()
         ->Unit(benchmark::kMillisecond);
   }
+  benchmark::RegisterBenchmark("CrossCoreRead", BM_CrossCoreRead)
+      ->ArgsProduct({{1 << 18, 1 << 20, 1 << 22}, {0, 1}})
+      ->ArgNames({"bytes", "cross"})
+      ->UseManualTime()
+      ->Unit(benchmark::kMicrosecond);
   // Humanoid-v3's observations end in 84 zeros (contact forces, not computed by v2/v3), whose
   // weights the batch-1 product skips; v4 fills them, and its row reads every weight.
   std::vector<std::pair<std::string, std::string>> actors;
