@@ -11,4 +11,4 @@ bsac_build build
 run="runs/quickstart-$(date +%Y%m%d-%H%M%S)"
 ./build/engine/bsac train --env Hopper-v2 --bsn hopper-3p --steps 150000 --eval-every 5000 \
   --seed 0 --out "$run" "$@"
-echo "== results in $run: config.toml, metrics.csv, learning_curve.png, checkpoints/"
+echo "== results in $run: config.toml, metrics.csv, learning_curve.png, sessions.toml, checkpoints/"
