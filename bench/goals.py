@@ -68,8 +68,9 @@ def update_run(bench, path, filt):
 
 
 def update_rows(bench, out, rounds, retries):
-    """{key: [peak_frac per round]}, {key: [updates/s per round]}, {key: [machine_scaling per
-    round]} and {key: [notes]}: a two-thread reading taken on a disturbed machine is taken again."""
+    """{key: [peak_frac per round]}, {key: [updates/s per round]}, {key: [(machine_scaling,
+    core_to_core_ns) per round]} and {key: [notes]}: a two-thread reading taken on a disturbed
+    machine is taken again."""
     frac, rate, machine, notes = {}, {}, {}, {}
     for r in range(rounds):
         rows = update_run(bench, os.path.join(out, f"update_bench_r{r + 1}.json"),

@@ -54,23 +54,30 @@ bool PinTo(int cpu) {
   return sched_setaffinity(0, sizeof(one), &one) == 0;
 }
 
+// The first two CPUs this process may run on (fewer when it has fewer), and the whole set in
+// `allowed` for restoring the affinity afterwards.
+std::vector<int> FirstTwoCpus(cpu_set_t& allowed) {
+  std::vector<int> cpus;
+  if (sched_getaffinity(0, sizeof(allowed), &allowed) != 0) return cpus;
+  for (int c = 0; c < CPU_SETSIZE && cpus.size() < 2; ++c) {
+    if (CPU_ISSET(c, &allowed)) cpus.push_back(c);
+  }
+  return cpus;
+}
+
 struct MachineProbe {
   double scaling = 0;        // wall-clock speed-up of the FMA loop on two threads over one
   double round_trip_ns = 0;  // a cache line's round trip between the two CPUs
 };
 
-// The median of 5 interleaved FMA pairs (about 0.3 s in all) and of 5 ping-pong bursts, each
+// The median of 5 interleaved FMA pairs and of 5 ping-pong bursts (about 0.15 s in all), each
 // thread pinned to its own CPU. Wall time, not CPU time: a vCPU the host has descheduled still
 // accrues CPU time in the guest. Pinned: a new thread on a busy machine can share its parent's
 // core for tens of milliseconds before the load balancer moves it, which would read as a
 // missing core. Zeros when fewer than 2 CPUs are ours.
 MachineProbe ProbeMachine() {
   cpu_set_t allowed;
-  if (sched_getaffinity(0, sizeof(allowed), &allowed) != 0) return {};
-  std::vector<int> cpus;
-  for (int c = 0; c < CPU_SETSIZE && cpus.size() < 2; ++c) {
-    if (CPU_ISSET(c, &allowed)) cpus.push_back(c);
-  }
+  const std::vector<int> cpus = FirstTwoCpus(allowed);
   if (cpus.size() < 2 || !PinTo(cpus[0])) return {};
   using Clock = std::chrono::steady_clock;
   const auto median = [](std::vector<double> v) {
@@ -129,8 +136,10 @@ void UpdateRow(benchmark::State& state, const std::string& preset, Task task,
     // The probe's pool may spin a little after its last task; let it sleep first.
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
     const MachineProbe after = ProbeMachine();
-    state.counters["machine_scaling"] = std::min(before.scaling, after.scaling);
-    state.counters["core_to_core_ns"] = std::max(before.round_trip_ns, after.round_trip_ns);
+    if (before.scaling > 0 && after.scaling > 0) {  // not on a machine of one CPU
+      state.counters["machine_scaling"] = std::min(before.scaling, after.scaling);
+      state.counters["core_to_core_ns"] = std::max(before.round_trip_ns, after.round_trip_ns);
+    }
   }
   const double flops = probe.FlopsPerUpdate();
   state.counters["updates_per_s"] = benchmark::Counter(static_cast<double>(state.iterations()),
@@ -186,11 +195,7 @@ void BM_CrossCoreRead(benchmark::State& state) {
   const size_t n = static_cast<size_t>(state.range(0)) / sizeof(float);
   const bool cross = state.range(1) != 0;
   cpu_set_t allowed;
-  sched_getaffinity(0, sizeof(allowed), &allowed);
-  std::vector<int> cpus;
-  for (int c = 0; c < CPU_SETSIZE && cpus.size() < 2; ++c) {
-    if (CPU_ISSET(c, &allowed)) cpus.push_back(c);
-  }
+  const std::vector<int> cpus = FirstTwoCpus(allowed);
   if (cpus.size() < 2) {
     state.SkipWithError("needs two CPUs");
     return;

@@ -15,6 +15,7 @@
 
 #include "perf/pool_probe.h"
 #include "perf/update_probe.h"
+#include "engine/provenance.h"
 #include "engine/trainer.h"
 #include "engine/version.h"
 #include "kernels/fma_peak.h"
@@ -36,18 +37,6 @@ struct Row {
   std::vector<std::pair<std::string, double>> metrics;
 };
 
-std::string CpuModel() {
-  std::ifstream in("/proc/cpuinfo");
-  std::string line;
-  while (std::getline(in, line)) {
-    if (line.rfind("model name", 0) == 0) {
-      const auto colon = line.find(':');
-      if (colon != std::string::npos) return line.substr(line.find_first_not_of(' ', colon + 1));
-    }
-  }
-  return "unknown CPU";
-}
-
 std::string EnvOrUnset(const char* name) {
   const char* v = std::getenv(name);
   return v != nullptr ? v : "unset";
@@ -62,6 +51,7 @@ ordered_json Machine() {
 
 ordered_json Build() {
   return {{"engine", kEngineVersion},
+          {"commit", GitCommit()},
           {"build_type", kBuildType},
           {"compiler", kCompiler},
           {"isa", kernels::IsaName(kernels::ActiveIsa())},

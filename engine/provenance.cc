@@ -19,17 +19,6 @@ namespace bsac::engine {
 namespace fs = std::filesystem;
 namespace {
 
-std::string CpuModel() {
-  std::ifstream in("/proc/cpuinfo");
-  for (std::string line; std::getline(in, line);) {
-    if (line.rfind("model name", 0) == 0) {
-      const auto colon = line.find(':');
-      if (colon != std::string::npos) return line.substr(line.find_first_not_of(' ', colon + 1));
-    }
-  }
-  return "unknown";
-}
-
 std::string HostName() {
   char name[256] = {};
   return gethostname(name, sizeof(name) - 1) == 0 ? std::string(name) : std::string("unknown");
@@ -99,6 +88,7 @@ std::string RecordSession(const fs::path& dir, const std::string& action, int64_
        << "kernels = " << quoted(kernels) << "\n"
        << "blas_core = " << quoted(blas_core) << "\n"
        << "openblas_coretype = " << quoted(Env("OPENBLAS_CORETYPE")) << "\n"
+       << "openblas_l2_size = " << quoted(Env("OPENBLAS_L2_SIZE")) << "\n"
        << "threads = " << threads << "\n"
        << "cpu = " << quoted(CpuModel()) << "\n"
        << "host = " << quoted(HostName()) << "\n";
@@ -107,6 +97,17 @@ std::string RecordSession(const fs::path& dir, const std::string& action, int64_
   out.flush();
   if (!out) throw std::runtime_error("cannot write " + path.string());
   return note;
+}
+
+std::string CpuModel() {
+  std::ifstream in("/proc/cpuinfo");
+  for (std::string line; std::getline(in, line);) {
+    if (line.rfind("model name", 0) == 0) {
+      const auto colon = line.find(':');
+      if (colon != std::string::npos) return line.substr(line.find_first_not_of(' ', colon + 1));
+    }
+  }
+  return "unknown CPU";
 }
 
 std::string BlasOverrideNote() {

@@ -383,7 +383,7 @@ TEST(Resume, AFolderWithoutACheckpointIsAClearError) {
 TEST(Resume, SessionsFileRecordsEveryStartAndResume) {
   const fs::path run = Fresh("resume_sessions");
   std::vector<std::string> train = TrainArgs(run, 1000);
-  train.insert(train.begin(), {"/usr/bin/env", "-u", "OPENBLAS_CORETYPE"});
+  train.insert(train.begin(), {"/usr/bin/env", "-u", "OPENBLAS_CORETYPE", "OPENBLAS_L2_SIZE=512"});
   const auto first = RunProcess(train);
   ASSERT_EQ(first.exit_code, 0) << first.err << first.out;
   EXPECT_EQ(first.out.find("OPENBLAS_CORETYPE="), std::string::npos) << first.out;
@@ -419,6 +419,7 @@ TEST(Resume, SessionsFileRecordsEveryStartAndResume) {
   EXPECT_EQ(a["commit"].value_or(std::string()), commit);
   EXPECT_EQ(a["kernels"].value_or(std::string()), current);
   EXPECT_EQ(a["openblas_coretype"].value_or(std::string("?")), "");
+  EXPECT_EQ(a["openblas_l2_size"].value_or(std::string()), "512");
   EXPECT_EQ(a["threads"].value_or(int64_t{0}), 2);
   EXPECT_TRUE(a["started"].is_date_time());
   EXPECT_EQ(b["action"].value_or(std::string()), "resume");
