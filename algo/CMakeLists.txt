@@ -21,6 +21,7 @@ add_library(algo STATIC
   settings.cc
   shard_arena.cc
   td3.cc
+  thread_copies.cc
 )
 target_include_directories(algo PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(algo PUBLIC kernels PRIVATE TBB::tbb tomlplusplus::tomlplusplus)

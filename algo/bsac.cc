@@ -140,6 +140,10 @@ BsacLearner::BsacLearner(BsnSpec spec, int obs_size, std::vector<float> action_s
   critic_opt_ = kernels::Adam(critic_params_.size(), adam(config_.critic_lr));
   if (v_net) value_opt_ = kernels::Adam(value_params_.size(), adam(config_.critic_lr));
   alpha_opt_ = kernels::Adam(temperatures, kernels::AdamConfig{config_.alpha_lr});
+  copies_.Add(&actor_params_, &actor_opt_, nullptr);
+  copies_.Add(&critic_params_, &critic_opt_, v_net ? nullptr : &critic_target_params_);
+  copies_.Add(&value_params_, &value_opt_, v_net ? &value_target_params_ : nullptr);
+  copies_.Resize(arena_->threads());
   settings_ = BsacSettingsTable().Make(config_);
   settings_->MarkAllGiven();
   InitCollection({config_.batch, config_.replay_capacity, config_.random_steps,
@@ -191,20 +195,39 @@ void BsacLearner::RunShards(int batch, const std::function<void(Shard&, int, int
       sh.value_grad.assign(value_params_.size(), 0.0f);
     }
   }
-  arena_->ForEach(count,
-                  [&](int i) { fn(*shards_[i], i * shard, std::min(shard, batch - i * shard)); });
+  copies_.Refresh();
+  arena_->ForEach(count, [&](int i) {
+    Shard& sh = *shards_[i];
+    for (auto grads : stale_grads_) std::fill((sh.*grads).begin(), (sh.*grads).end(), 0.0f);
+    fn(sh, i * shard, std::min(shard, batch - i * shard));
+  });
+  stale_grads_.clear();
 }
 
 // One pass over the shards' gradients, the optimiser state and the targets (Adam's StepSum)
 // instead of three (sum, step, Polyak), each a parallel region of its own.
-void BsacLearner::StepOnShards(kernels::ParamArena& arena, kernels::Adam& opt,
-                               std::vector<float> Shard::*grads, int shards,
-                               kernels::ParamArena* target) {
+void BsacLearner::StepOnShards(int net, std::vector<float> Shard::*grads, int shards,
+                               bool with_target) {
   grad_parts_.resize(shards);  // no allocation after the first update
   for (int i = 0; i < shards; ++i) grad_parts_[i] = (shards_[i].get()->*grads).data();
+  const float tau = static_cast<float>(config_.tau);
+  // One shard (a small batch) runs on one thread: the originals alone, the copies refreshed
+  // from them when next used.
+  if (copies_.copies() > 1 && shards >= copies_.copies()) {
+    arena_->ForEachSlot([&](int copy) {
+      copies_.Step(net, copy, grad_parts_.data(), shards, with_target, tau);
+    });
+    copies_.Stepped(net);
+    stale_grads_.push_back(grads);
+    return;
+  }
+  kernels::ParamArena& arena = net == kActor ? actor_params_ : net == kCritic ? critic_params_ : value_params_;
+  kernels::Adam& opt = net == kActor ? actor_opt_ : net == kCritic ? critic_opt_ : value_opt_;
+  kernels::ParamArena* target = !with_target ? nullptr
+                                : net == kCritic ? &critic_target_params_
+                                                 : &value_target_params_;
   opt.StepSum(arena.data(), arena.grad(), grad_parts_.data(), shards,
-              target != nullptr ? target->data() : nullptr, static_cast<float>(config_.tau),
-              arena_->Runner());
+              target != nullptr ? target->data() : nullptr, tau, arena_->Runner());
 }
 
 void BsacLearner::UpdateCritic(const ReplayBatch& batch, uint64_t update_index,
@@ -218,6 +241,9 @@ void BsacLearner::UpdateCritic(const ReplayBatch& batch, uint64_t update_index,
   const bool v_net = config_.variant == Variant::kValueNetwork;
 
   RunShards(bsz, [&](Shard& sh, int begin, int size) {
+    const int copy = arena_->Slot();
+    const float* actor = copies_.Params(kActor, copy);
+    const float* critic = copies_.Params(kCritic, copy);
     const float* obs = batch.obs.data() + int64_t{begin} * o;
     const float* next_obs = batch.next_obs.data() + int64_t{begin} * o;
     // The soft value min_i Q_i(x, a) - sum_n c_n log pi_n(a_n), a ~ pi(x): at x = s' through
@@ -229,9 +255,9 @@ void BsacLearner::UpdateCritic(const ReplayBatch& batch, uint64_t update_index,
     } else {
       FillNoise(sh.next_noise.data(), a, begin, size, config_.seed, update_index, kNextAction);
     }
-    actor_.Forward(actor_params_.data(), x, sh.next_noise.data(), sh.actor_ws);
-    critic_.Forward(v_net ? critic_params_.data() : critic_target_params_.data(), x,
-                    sh.actor_ws.action.data(), sh.critic_ws);
+    actor_.Forward(actor, x, sh.next_noise.data(), sh.actor_ws);
+    critic_.Forward(v_net ? critic : copies_.Target(kCritic, copy), x, sh.actor_ws.action.data(),
+                    sh.critic_ws);
     for (int b = 0; b < size; ++b) {
       float soft_v = std::min(sh.critic_ws.q[b], sh.critic_ws.q[size + b]);
       for (int k = 0; k < m; ++k) soft_v -= c[k] * sh.actor_ws.node_log_prob[k * size + b];
@@ -239,12 +265,12 @@ void BsacLearner::UpdateCritic(const ReplayBatch& batch, uint64_t update_index,
     }
     if (v_net) {
       // L_V, then the critic target from V'(s').
-      value_.Forward(value_params_.data(), obs, nullptr, sh.value_ws);
+      const float* value = copies_.Params(kValue, copy);
+      value_.Forward(value, obs, nullptr, sh.value_ws);
       sh.value_loss = kernels::SquaredErrorSum(sh.value_ws.dq.data(), sh.value_ws.q.data(),
                                                sh.target.data(), size, inv_b);
-      value_.Backward(value_params_.data(), sh.value_grad.data(), obs, nullptr, false,
-                      sh.value_ws);
-      value_.Forward(value_target_params_.data(), next_obs, nullptr, sh.value_ws);
+      value_.Backward(value, sh.value_grad.data(), obs, nullptr, false, sh.value_ws);
+      value_.Forward(copies_.Target(kValue, copy), next_obs, nullptr, sh.value_ws);
       std::copy_n(sh.value_ws.q.data(), size, sh.target.data());
     }
     // y = k r + gamma (1 - terminated) next value.
@@ -252,7 +278,7 @@ void BsacLearner::UpdateCritic(const ReplayBatch& batch, uint64_t update_index,
       const int g = begin + b;
       sh.target[b] = scale * batch.reward[g] + gamma * (1.0f - batch.terminated[g]) * sh.target[b];
     }
-    CriticLossAndBackward(sh, batch, obs, begin, size, inv_b);
+    CriticLossAndBackward(sh, critic, batch, obs, begin, size, inv_b);
   });
   for (int i = 0; i < shards; ++i) {
     stats.critic_loss += shards_[i]->critic_loss;
@@ -264,19 +290,17 @@ void BsacLearner::UpdateCritic(const ReplayBatch& batch, uint64_t update_index,
   stats.value_loss /= bsz;
   // The targets follow in the same pass: Q' (target-q) is not read again in this update, nor
   // V' (v-network), so their Polyak step may come before the actor's.
-  StepOnShards(critic_params_, critic_opt_, &Shard::critic_grad, shards,
-               v_net ? nullptr : &critic_target_params_);
-  if (v_net) {
-    StepOnShards(value_params_, value_opt_, &Shard::value_grad, shards, &value_target_params_);
-  }
+  StepOnShards(kCritic, &Shard::critic_grad, shards, !v_net);
+  if (v_net) StepOnShards(kValue, &Shard::value_grad, shards, true);
 }
 
-void BsacLearner::CriticLossAndBackward(Shard& sh, const ReplayBatch& batch, const float* obs,
-                                        int begin, int size, float inv_b) {
+void BsacLearner::CriticLossAndBackward(Shard& sh, const float* critic,
+                                        const ReplayBatch& batch, const float* obs, int begin,
+                                        int size, float inv_b) {
   const int a = actor_.action_size(), bsz = batch.batch;
   // The batch's actions, this shard's columns of the feature-major [A x B].
   CopyColumns(sh.batch_action.data(), batch.action.data(), a, bsz, begin, size);
-  critic_.Forward(critic_params_.data(), obs, sh.batch_action.data(), sh.critic_ws);
+  critic_.Forward(critic, obs, sh.batch_action.data(), sh.critic_ws);
   sh.critic_loss = 0;
   sh.q_sum = 0;
   for (int g = 0; g < 2; ++g) {
@@ -285,8 +309,8 @@ void BsacLearner::CriticLossAndBackward(Shard& sh, const ReplayBatch& batch, con
                                               size, inv_b, sh.critic_loss);
   }
   for (int b = 0; b < size; ++b) sh.q_sum += sh.critic_ws.q[b];
-  critic_.Backward(critic_params_.data(), sh.critic_grad.data(), obs, sh.batch_action.data(),
-                   false, sh.critic_ws);
+  critic_.Backward(critic, sh.critic_grad.data(), obs, sh.batch_action.data(), false,
+                   sh.critic_ws);
 }
 
 UpdateStats BsacLearner::Update(const ReplayBatch& batch, uint64_t update_index,
@@ -303,14 +327,17 @@ UpdateStats BsacLearner::Update(const ReplayBatch& batch, uint64_t update_index,
 
   // Actor: reparameterised actions through the updated critics.
   RunShards(bsz, [&](Shard& sh, int begin, int size) {
+    const int copy = arena_->Slot();
+    const float* actor = copies_.Params(kActor, copy);
+    const float* critic = copies_.Params(kCritic, copy);
     const float* obs = batch.obs.data() + int64_t{begin} * o;
     if (noise != nullptr) {
       CopyColumns(sh.noise.data(), noise->policy_action, a, bsz, begin, size);
     } else {
       FillNoise(sh.noise.data(), a, begin, size, seed, update_index, kPolicyAction);
     }
-    actor_.Forward(actor_params_.data(), obs, sh.noise.data(), sh.actor_ws);
-    critic_.Forward(critic_params_.data(), obs, sh.actor_ws.action.data(), sh.critic_ws);
+    actor_.Forward(actor, obs, sh.noise.data(), sh.actor_ws);
+    critic_.Forward(critic, obs, sh.actor_ws.action.data(), sh.critic_ws);
     sh.actor_loss = 0;
     sh.log_prob_sum.assign(m, 0.0);
     for (int b = 0; b < size; ++b) {
@@ -326,9 +353,8 @@ UpdateStats BsacLearner::Update(const ReplayBatch& batch, uint64_t update_index,
       sh.critic_ws.dq[b] = q1 <= q2 ? -inv_b : 0.0f;
       sh.critic_ws.dq[size + b] = q1 <= q2 ? 0.0f : -inv_b;
     }
-    critic_.Backward(critic_params_.data(), nullptr, obs, sh.actor_ws.action.data(), true,
-                     sh.critic_ws);
-    actor_.Backward(actor_params_.data(), sh.actor_grad.data(), obs, sh.noise.data(),
+    critic_.Backward(critic, nullptr, obs, sh.actor_ws.action.data(), true, sh.critic_ws);
+    actor_.Backward(actor, sh.actor_grad.data(), obs, sh.noise.data(),
                     sh.critic_ws.daction.data(), sh.d_log_prob.data(), sh.actor_ws);
   });
   std::vector<double> mean_log_prob(m, 0.0);
@@ -338,7 +364,7 @@ UpdateStats BsacLearner::Update(const ReplayBatch& batch, uint64_t update_index,
   }
   stats.actor_loss /= bsz;
   for (double& lp : mean_log_prob) lp /= bsz;
-  StepOnShards(actor_params_, actor_opt_, &Shard::actor_grad, shards, nullptr);
+  StepOnShards(kActor, &Shard::actor_grad, shards, false);
 
   // Temperature: d/d log(alpha) of -log(alpha) (log pi + target) averaged over the batch.
   if (config_.auto_alpha) {

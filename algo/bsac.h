@@ -32,6 +32,7 @@
 #include "algo/off_policy.h"
 #include "algo/replay.h"
 #include "algo/shard_arena.h"
+#include "algo/thread_copies.h"
 #include "kernels/adam.h"
 #include "kernels/param_arena.h"
 
@@ -181,14 +182,15 @@ class BsacLearner final : public OffPolicyLearner {
   // The optimiser's step on the sum of the shards' gradients, summed in shard order into the
   // arena's gradient (the shard buffers zeroed for the next backward), with `target` (may be
   // null) Polyak-averaged toward the new parameters in the same pass.
-  void StepOnShards(kernels::ParamArena& arena, kernels::Adam& opt,
-                    std::vector<float> Shard::*grads, int shards, kernels::ParamArena* target);
+  // On several threads every thread steps its own copy (ThreadCopies) and the shards' buffers
+  // are zeroed by their next RunShards.
+  void StepOnShards(int net, std::vector<float> Shard::*grads, int shards, bool with_target);
   // The critic step (and with kValueNetwork the value step); fills the critic part of stats.
   void UpdateCritic(const ReplayBatch& batch, uint64_t update_index, const UpdateNoise* noise,
                     const std::vector<float>& c, UpdateStats& stats);
   // L_Q against the shard's targets sh.target; critic gradients into sh.critic_grad.
-  void CriticLossAndBackward(Shard& sh, const ReplayBatch& batch, const float* obs, int begin,
-                             int size, float inv_b);
+  void CriticLossAndBackward(Shard& sh, const float* critic, const ReplayBatch& batch,
+                             const float* obs, int begin, int size, float inv_b);
 
   BsacConfig config_;
   DagActor actor_;
@@ -203,6 +205,11 @@ class BsacLearner final : public OffPolicyLearner {
   std::vector<std::unique_ptr<Shard>> shards_;
   std::vector<float*> grad_parts_;  // StepOnShards' list of the shards' gradient buffers
   std::unique_ptr<ShardArena> arena_;
+  // Per-thread copies of the trained networks (kActor, kCritic, kValue), with more than one
+  // thread; the shards' gradient buffers that a copied step left for RunShards to zero.
+  enum Net { kActor, kCritic, kValue };
+  ThreadCopies copies_;
+  std::vector<std::vector<float> Shard::*> stale_grads_;
   DagActor::Workspace act_ws_;
   std::vector<float> act_noise_;
   DagActor::SplitPlan act_plan_;  // batch-1 forward over the arena's threads

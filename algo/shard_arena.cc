@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <memory>
 
 #include "common/tsan.h"
 
@@ -45,10 +46,14 @@ std::atomic<int64_t> g_period{8192}, g_window{256};
 
 struct ShardArena::Impl {
   Impl(int threads, bool adaptive, int64_t period, int64_t window)
-      : arena(threads), governor(threads, period, window), adaptive(adaptive) {}
+      : arena(threads),
+        governor(threads, period, window),
+        adaptive(adaptive),
+        claimed(std::make_unique<std::atomic<bool>[]>(threads)) {}
   tbb::task_arena arena;
   ThreadGovernor governor;
   bool adaptive;
+  std::unique_ptr<std::atomic<bool>[]> claimed;  // ForEachSlot's, one per slot
 };
 
 ShardArena::ShardArena(int threads)
@@ -105,6 +110,31 @@ void ShardArena::ForEach(int count, const std::function<void(int)>& fn) {
           tbb::static_partitioner());
     });
     edges.Joined();
+  });
+}
+
+int ShardArena::Slot() const {
+  const int slot = tbb::this_task_arena::current_thread_index();
+  return slot >= 0 && slot < threads() ? slot : 0;
+}
+
+void ShardArena::ForEachSlot(const std::function<void(int)>& fn) {
+  const int n = threads();
+  if (n == 1) {
+    fn(0);
+    return;
+  }
+  // A task runs on whichever thread takes it: it claims the thread's own slot, or the first
+  // unclaimed one when two tasks land on one thread, so that every slot runs exactly once.
+  std::atomic<bool>* claimed = impl_->claimed.get();
+  for (int i = 0; i < n; ++i) claimed[i].store(false, std::memory_order_relaxed);
+  ForEach(n, [&](int) {
+    int slot = Slot();
+    if (claimed[slot].exchange(true)) {
+      slot = 0;
+      while (claimed[slot].exchange(true)) ++slot;
+    }
+    fn(slot);
   });
 }
 

@@ -131,6 +131,9 @@ Td3Learner::Td3Learner(BsnSpec spec, int obs_size, std::vector<float> action_sca
   const auto adam = [](double lr) { return kernels::AdamConfig{lr, 0.9, 0.999, 1e-8, 0.0}; };
   actor_opt_ = kernels::Adam(actor_params_.size(), adam(config_.actor_lr));
   critic_opt_ = kernels::Adam(critic_params_.size(), adam(config_.critic_lr));
+  copies_.Add(&actor_params_, &actor_opt_, &actor_target_params_);
+  copies_.Add(&critic_params_, &critic_opt_, &critic_target_params_);
+  copies_.Resize(arena_.threads());
   settings_ = Td3SettingsTable().Make(config_);
   settings_->MarkAllGiven();
   InitCollection({config_.batch, config_.replay_capacity, config_.random_steps,
@@ -174,16 +177,31 @@ void Td3Learner::RunShards(int batch, const std::function<void(Shard&, int, int)
       sh.critic_grad.assign(critic_params_.size(), 0.0f);
     }
   }
-  arena_.ForEach(count,
-                 [&](int i) { fn(*shards_[i], i * shard, std::min(shard, batch - i * shard)); });
+  copies_.Refresh();
+  arena_.ForEach(count, [&](int i) {
+    Shard& sh = *shards_[i];
+    for (auto grads : stale_grads_) std::fill((sh.*grads).begin(), (sh.*grads).end(), 0.0f);
+    fn(sh, i * shard, std::min(shard, batch - i * shard));
+  });
+  stale_grads_.clear();
 }
 
-void Td3Learner::Step(kernels::ParamArena& arena, kernels::Adam& opt,
-                      std::vector<float> Shard::*grads, int shards) {
+void Td3Learner::Step(Net net, std::vector<float> Shard::*grads, int shards, bool copies) {
   grad_parts_.resize(shards);
   for (int i = 0; i < shards; ++i) grad_parts_[i] = (shards_[i].get()->*grads).data();
-  opt.StepSum(arena.data(), arena.grad(), grad_parts_.data(), shards, nullptr,
-              static_cast<float>(config_.tau), arena_.Runner());
+  const float tau = static_cast<float>(config_.tau);
+  if (copies) {
+    arena_.ForEachSlot([&](int copy) {
+      copies_.Step(net, copy, grad_parts_.data(), shards, false, tau);
+    });
+    copies_.Stepped(net);
+    stale_grads_.push_back(grads);
+    return;
+  }
+  kernels::ParamArena& arena = net == kActor ? actor_params_ : critic_params_;
+  kernels::Adam& opt = net == kActor ? actor_opt_ : critic_opt_;
+  opt.StepSum(arena.data(), arena.grad(), grad_parts_.data(), shards, nullptr, tau,
+              arena_.Runner());
 }
 
 Td3Stats Td3Learner::Update(const ReplayBatch& batch, uint64_t update_index,
@@ -191,6 +209,8 @@ Td3Stats Td3Learner::Update(const ReplayBatch& batch, uint64_t update_index,
   const int bsz = batch.batch, a = actor_.action_size(), o = actor_.obs_size();
   const int heads = critic_.heads();
   const int shards = (bsz + ShardSize(bsz) - 1) / ShardSize(bsz);
+  // One shard runs on one thread: then the originals alone (the copies refreshed when next used).
+  const bool copies = copies_.copies() > 1 && shards >= copies_.copies();
   const float gamma = static_cast<float>(config_.gamma), inv_b = 1.0f / bsz;
   const float sigma = static_cast<float>(config_.policy_noise);
   const float clip = static_cast<float>(config_.noise_clip);
@@ -198,9 +218,11 @@ Td3Stats Td3Learner::Update(const ReplayBatch& batch, uint64_t update_index,
 
   // Critic.
   RunShards(bsz, [&](Shard& sh, int begin, int size) {
+    const int copy = arena_.Slot();
+    const float* critic = copies_.Params(kCritic, copy);
     const float* obs = batch.obs.data() + int64_t{begin} * o;
     const float* next_obs = batch.next_obs.data() + int64_t{begin} * o;
-    actor_.Forward(actor_target_params_.data(), next_obs, nullptr, sh.actor_ws);
+    actor_.Forward(copies_.Target(kActor, copy), next_obs, nullptr, sh.actor_ws);
     std::copy_n(sh.actor_ws.action.data(), size_t(a) * size, sh.next_action.data());
     if (sigma > 0) {
       for (int d = 0; d < a; ++d) {
@@ -220,7 +242,8 @@ Td3Stats Td3Learner::Update(const ReplayBatch& batch, uint64_t update_index,
         }
       }
     }
-    critic_.Forward(critic_target_params_.data(), next_obs, sh.next_action.data(), sh.critic_ws);
+    critic_.Forward(copies_.Target(kCritic, copy), next_obs, sh.next_action.data(),
+                    sh.critic_ws);
     for (int b = 0; b < size; ++b) {
       float q = sh.critic_ws.q[b];
       if (heads == 2) q = std::min(q, sh.critic_ws.q[size + b]);
@@ -231,7 +254,7 @@ Td3Stats Td3Learner::Update(const ReplayBatch& batch, uint64_t update_index,
       std::copy_n(batch.action.data() + int64_t{d} * bsz + begin, size,
                   sh.batch_action.data() + int64_t{d} * size);
     }
-    critic_.Forward(critic_params_.data(), obs, sh.batch_action.data(), sh.critic_ws);
+    critic_.Forward(critic, obs, sh.batch_action.data(), sh.critic_ws);
     sh.critic_loss = 0;
     sh.q_sum = 0;
     for (int g = 0; g < heads; ++g) {
@@ -240,8 +263,8 @@ Td3Stats Td3Learner::Update(const ReplayBatch& batch, uint64_t update_index,
                                                 sh.target.data(), size, inv_b, sh.critic_loss);
     }
     for (int b = 0; b < size; ++b) sh.q_sum += sh.critic_ws.q[b];
-    critic_.Backward(critic_params_.data(), sh.critic_grad.data(), obs, sh.batch_action.data(),
-                     false, sh.critic_ws);
+    critic_.Backward(critic, sh.critic_grad.data(), obs, sh.batch_action.data(), false,
+                     sh.critic_ws);
   });
   for (int i = 0; i < shards; ++i) {
     stats.critic_loss += shards_[i]->critic_loss;
@@ -249,38 +272,49 @@ Td3Stats Td3Learner::Update(const ReplayBatch& batch, uint64_t update_index,
   }
   stats.critic_loss /= bsz;
   stats.mean_q /= bsz;
-  Step(critic_params_, critic_opt_, &Shard::critic_grad, shards);
+  Step(kCritic, &Shard::critic_grad, shards, copies);
 
   // Actor and targets, every policy_delay critic updates.
   stats.actor_loss = last_.actor_loss;
   if ((update_index + 1) % static_cast<uint64_t>(config_.policy_delay) == 0) {
     RunShards(bsz, [&](Shard& sh, int begin, int size) {
+      const int copy = arena_.Slot();
+      const float* actor = copies_.Params(kActor, copy);
+      const float* critic = copies_.Params(kCritic, copy);
       const float* obs = batch.obs.data() + int64_t{begin} * o;
-      actor_.Forward(actor_params_.data(), obs, nullptr, sh.actor_ws);
-      critic_.Forward(critic_params_.data(), obs, sh.actor_ws.action.data(), sh.critic_ws);
+      actor_.Forward(actor, obs, nullptr, sh.actor_ws);
+      critic_.Forward(critic, obs, sh.actor_ws.action.data(), sh.critic_ws);
       sh.actor_loss = 0;
       for (int b = 0; b < size; ++b) {
         sh.actor_loss -= sh.critic_ws.q[b];
         sh.critic_ws.dq[b] = -inv_b;
         if (heads == 2) sh.critic_ws.dq[size + b] = 0.0f;
       }
-      critic_.Backward(critic_params_.data(), nullptr, obs, sh.actor_ws.action.data(), true,
-                       sh.critic_ws);
-      actor_.Backward(actor_params_.data(), sh.actor_grad.data(), obs, nullptr,
+      critic_.Backward(critic, nullptr, obs, sh.actor_ws.action.data(), true, sh.critic_ws);
+      actor_.Backward(actor, sh.actor_grad.data(), obs, nullptr,
                       sh.critic_ws.daction.data(), nullptr, sh.actor_ws);
     });
     stats.actor_loss = 0;
     for (int i = 0; i < shards; ++i) stats.actor_loss += shards_[i]->actor_loss;
     stats.actor_loss /= bsz;
-    Step(actor_params_, actor_opt_, &Shard::actor_grad, shards);
+    Step(kActor, &Shard::actor_grad, shards, copies);
     const float tau = static_cast<float>(config_.tau);
-    for (auto [target, source] : {std::pair{&actor_target_params_, &actor_params_},
-                                  std::pair{&critic_target_params_, &critic_params_}}) {
-      float* t = target->data();
-      const float* p = source->data();
-      arena_.Ranges(target->size(), [&](int64_t from, int64_t to) {
-        kernels::PolyakUpdate(t + from, p + from, to - from, tau);
+    if (copies) {
+      arena_.ForEachSlot([&](int copy) {
+        copies_.Polyak(kActor, copy, tau);
+        copies_.Polyak(kCritic, copy, tau);
       });
+      copies_.Stepped(kActor);
+      copies_.Stepped(kCritic);
+    } else {
+      for (auto [target, source] : {std::pair{&actor_target_params_, &actor_params_},
+                                    std::pair{&critic_target_params_, &critic_params_}}) {
+        float* t = target->data();
+        const float* p = source->data();
+        arena_.Ranges(target->size(), [&](int64_t from, int64_t to) {
+          kernels::PolyakUpdate(t + from, p + from, to - from, tau);
+        });
+      }
     }
   }
   ++updates_;

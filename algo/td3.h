@@ -25,6 +25,7 @@
 #include "algo/off_policy.h"
 #include "algo/replay.h"
 #include "algo/shard_arena.h"
+#include "algo/thread_copies.h"
 #include "kernels/adam.h"
 #include "kernels/param_arena.h"
 
@@ -100,8 +101,9 @@ class Td3Learner final : public OffPolicyLearner {
   struct Shard;
   int ShardSize(int batch) const;
   void RunShards(int batch, const std::function<void(Shard&, int begin, int size)>& fn);
-  void Step(kernels::ParamArena& arena, kernels::Adam& opt, std::vector<float> Shard::*grads,
-            int shards);
+  // With copies (ThreadCopies; several threads and shards) every thread steps its own.
+  enum Net { kActor, kCritic };
+  void Step(Net net, std::vector<float> Shard::*grads, int shards, bool copies);
 
   Td3Config config_;
   DagActor actor_;
@@ -112,6 +114,8 @@ class Td3Learner final : public OffPolicyLearner {
   std::vector<std::unique_ptr<Shard>> shards_;
   std::vector<float*> grad_parts_;
   ShardArena arena_;
+  ThreadCopies copies_;  // per-thread copies of the actor and the critic, with their targets
+  std::vector<std::vector<float> Shard::*> stale_grads_;  // for RunShards to zero
   DagActor::Workspace act_ws_;
   std::vector<float> act_noise_;
   ActColumns act_columns_;  // batch-1 copies of the actor's few-input weights

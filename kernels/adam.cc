@@ -58,15 +58,19 @@ Adam::Coefficients Adam::NextCoefficients() {
 }
 
 double Adam::StepSum(float* params, float* grad, float* const* parts, int num_parts,
-                     float* target, float tau, const RangeRunner& run) {
+                     float* target, float tau, const RangeRunner& run, bool clear_parts) {
   const int64_t n = size();
   const auto sum = [=](int64_t begin, int64_t end) {
     for (int p = 0; p < num_parts; ++p) {
       float* __restrict part = parts[p];
       float* __restrict out = grad;
-      for (int64_t i = begin; i < end; ++i) {
-        out[i] = p == 0 ? part[i] : out[i] + part[i];
-        part[i] = 0.0f;
+      if (clear_parts) {
+        for (int64_t i = begin; i < end; ++i) {
+          out[i] = p == 0 ? part[i] : out[i] + part[i];
+          part[i] = 0.0f;
+        }
+      } else {
+        for (int64_t i = begin; i < end; ++i) out[i] = p == 0 ? part[i] : out[i] + part[i];
       }
     }
   };

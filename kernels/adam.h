@@ -48,9 +48,10 @@ class Adam {
   // parameters in the same pass: target = (1 - tau) target + tau params (PolyakUpdate). Equal
   // bit for bit to summing, Step and PolyakUpdate one after the other, in one pass over the
   // arrays instead of three. With clipping on, the norm of the whole sum is needed first: then
-  // the passes stay separate.
+  // the passes stay separate. With clear_parts false the parts are left as they are (several
+  // copies of the parameters stepping from the same parts: algo/thread_copies.h).
   double StepSum(float* params, float* grad, float* const* parts, int num_parts, float* target,
-                 float tau, const RangeRunner& run = {});
+                 float tau, const RangeRunner& run = {}, bool clear_parts = true);
 
   const AdamConfig& config() const { return config_; }
   // The learning rate of the next steps (schedules such as PPO's linear annealing).

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstring>
 #include <map>
+#include <memory>
 #include <sstream>
 
 #include "tests/algo/act_follow.h"
@@ -206,6 +207,58 @@ TEST(BsacDeterminism, OneAndTwoThreadsAreBitIdentical) {
   const auto one = Train("humanoid-9p", 17, 1, 300, 5);
   const auto two = Train("humanoid-9p", 17, 2, 300, 5);
   EXPECT_TRUE(BitEqual(one, two));
+}
+
+// On two threads each thread steps its own copy of the networks (algo/thread_copies.h). A
+// write to the learner's parameters, targets and optimiser between updates (what a checkpoint's
+// load does) must reach every copy: otherwise the second thread's shards would go on with the
+// old values and the two learners below would part.
+TEST(BsacDeterminism, WritesBetweenUpdatesReachEveryThreadsCopy) {
+  const int obs_size = 9, action_size = 6;
+  BsacConfig config;
+  config.hidden = 16;
+  config.shard_size = 32;
+  config.seed = 8;
+  std::vector<std::unique_ptr<BsacLearner>> learners;
+  for (int threads : {1, 2}) {
+    learners.push_back(std::make_unique<BsacLearner>(MakeBsnPreset("walker2d-5p", action_size),
+                                                     obs_size, std::vector<float>(6, 1.0f),
+                                                     config, threads));
+  }
+  ReplayBuffer replay(256, obs_size, action_size, 1);
+  for (int i = 0; i < 256; ++i) {
+    const auto obs = RandomFloats(obs_size, 100 + i), next = RandomFloats(obs_size, 700 + i),
+               act = RandomFloats(action_size, 1300 + i);
+    const double reward = std::cos(i * 0.2);
+    const uint8_t term = 0, trunc = 0;
+    replay.Add(obs.data(), act.data(), &reward, &term, &trunc, next.data());
+  }
+  ReplayBatch batch;
+  const auto params = [](BsacLearner& l) {
+    std::vector<float> all;
+    for (auto* arena : {&l.actor_params(), &l.critic_params(), &l.critic_target_params()}) {
+      all.insert(all.end(), arena->data(), arena->data() + arena->size());
+    }
+    return all;
+  };
+  for (int u = 0; u < 60; ++u) {
+    replay.Sample(128, 8, u, batch);
+    for (auto& l : learners) {
+      l->Update(batch, u);
+      if (u == 29) {
+        // Another state, as a load would bring: new values, targets, moments and step count.
+        for (auto* arena : {&l->actor_params(), &l->critic_params(), &l->critic_target_params()}) {
+          float* v = arena->data();
+          for (int64_t i = 0; i < arena->size(); ++i) v[i] = 0.5f * v[i] + 0.01f;
+        }
+        for (kernels::Adam* opt : {&l->actor_optimizer(), &l->critic_optimizer()}) {
+          for (float& m : opt->first_moment()) m = -m;
+          opt->set_step_count(opt->step_count() + 100);
+        }
+      }
+    }
+    ASSERT_TRUE(BitEqual(params(*learners[0]), params(*learners[1]))) << "after update " << u;
+  }
 }
 
 // An adaptive arena (the trainer's default) runs some calls on one thread and some on two;

@@ -69,5 +69,28 @@ TEST(ShardArena, AdaptiveArenaRunsEveryIndexOnceOnEitherCount) {
   }
 }
 
+// ForEachSlot runs every slot exactly once, on two threads and (while the governor prefers one)
+// on one, where both tasks land on the calling thread and the second must take the other slot.
+TEST(ShardArena, ForEachSlotRunsEverySlotOnce) {
+  for (bool adaptive : {false, true}) {
+    ShardArena arena(2, adaptive, 8, 2);
+    for (int call = 0; call < 40; ++call) {
+      std::atomic<int> hits[2] = {0, 0};
+      arena.ForEachSlot([&](int slot) {
+        ASSERT_GE(slot, 0);
+        ASSERT_LT(slot, 2);
+        hits[slot].fetch_add(1);
+      });
+      EXPECT_EQ(hits[0].load(), 1);
+      EXPECT_EQ(hits[1].load(), 1);
+    }
+  }
+  ShardArena one(1);
+  int runs = 0;
+  one.ForEachSlot([&](int slot) { runs += slot == 0; });
+  EXPECT_EQ(runs, 1);
+  EXPECT_EQ(one.Slot(), 0);
+}
+
 }  // namespace
 }  // namespace bsac::algo
