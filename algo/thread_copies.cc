@@ -34,7 +34,7 @@ void ThreadCopies::CopyOriginal(Net& net) {
   const kernels::ParamArena& params = *net.params;
   for (Copy& c : net.copies) {
     c.params.assign(params.data(), params.data() + params.size());
-    c.grad.assign(params.size(), 0.0f);
+    if (net.opt->config().max_grad_norm > 0.0) c.grad.assign(params.size(), 0.0f);
     if (net.target != nullptr) {
       const kernels::ParamArena& target = *net.target;
       c.target.assign(target.data(), target.data() + target.size());
@@ -79,12 +79,14 @@ void ThreadCopies::Step(int net, int copy, float* const* parts, int num_parts, b
                         float tau) {
   Net& n = nets_[net];
   if (copy == 0) {
+    // The originals' gradient holds the update's sum, as on one thread (tests compare it with
+    // PyTorch's); the other copies keep one only for clipping's norm.
     n.opt->StepSum(n.params->data(), n.params->grad(), parts, num_parts,
                    with_target ? n.target->data() : nullptr, tau, {}, false);
     return;
   }
   Copy& c = n.copies[copy - 1];
-  c.opt.StepSum(c.params.data(), c.grad.data(), parts, num_parts,
+  c.opt.StepSum(c.params.data(), c.grad.empty() ? nullptr : c.grad.data(), parts, num_parts,
                 with_target ? c.target.data() : nullptr, tau, {}, false);
 }
 

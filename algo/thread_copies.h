@@ -49,7 +49,7 @@ class ThreadCopies {
 
  private:
   struct Copy {
-    kernels::AlignedFloats params, grad, target;
+    kernels::AlignedFloats params, grad, target;  // grad: with clipping only
     kernels::Adam opt;
   };
   struct Net {

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
 
 #include "kernels/loss.h"
 
@@ -60,20 +61,23 @@ Adam::Coefficients Adam::NextCoefficients() {
 double Adam::StepSum(float* params, float* grad, float* const* parts, int num_parts,
                      float* target, float tau, const RangeRunner& run, bool clear_parts) {
   const int64_t n = size();
-  const auto sum = [=](int64_t begin, int64_t end) {
+  // out[0, end - begin) = the parts' sum over [begin, end).
+  const auto sum_into = [=](float* out_begin, int64_t begin, int64_t end) {
     for (int p = 0; p < num_parts; ++p) {
-      float* __restrict part = parts[p];
-      float* __restrict out = grad;
+      float* __restrict part = parts[p] + begin;
+      float* __restrict out = out_begin;
+      const int64_t len = end - begin;
       if (clear_parts) {
-        for (int64_t i = begin; i < end; ++i) {
+        for (int64_t i = 0; i < len; ++i) {
           out[i] = p == 0 ? part[i] : out[i] + part[i];
           part[i] = 0.0f;
         }
       } else {
-        for (int64_t i = begin; i < end; ++i) out[i] = p == 0 ? part[i] : out[i] + part[i];
+        for (int64_t i = 0; i < len; ++i) out[i] = p == 0 ? part[i] : out[i] + part[i];
       }
     }
   };
+  const auto sum = [=](int64_t begin, int64_t end) { sum_into(grad + begin, begin, end); };
   const auto whole = [&](const std::function<void(int64_t, int64_t)>& fn) {
     if (run) {
       run(n, fn);
@@ -82,6 +86,9 @@ double Adam::StepSum(float* params, float* grad, float* const* parts, int num_pa
     }
   };
   if (config_.max_grad_norm > 0.0) {
+    if (grad == nullptr) {
+      throw std::invalid_argument("Adam::StepSum: clipping needs a gradient buffer");
+    }
     whole(sum);
     const double norm = Step(params, grad, run);
     if (target != nullptr) {
@@ -100,8 +107,15 @@ double Adam::StepSum(float* params, float* grad, float* const* parts, int num_pa
   whole([=](int64_t begin, int64_t end) {
     for (int64_t b0 = begin; b0 < end; b0 += kBlock) {
       const int64_t b1 = std::min(end, b0 + kBlock);
-      sum(b0, b1);
-      AdamRange(params, grad, m, v, b0, b1, c);
+      if (grad != nullptr) {
+        sum(b0, b1);
+        AdamRange(params, grad, m, v, b0, b1, c);
+      } else {
+        // The block's sum never leaves L1: one array fewer to write back per step.
+        alignas(64) float block[kBlock];
+        sum_into(block, b0, b1);
+        AdamUpdate(params + b0, block, m + b0, v + b0, b1 - b0, c);
+      }
       if (target != nullptr) PolyakUpdate(target + b0, params + b0, b1 - b0, tau);
     }
   });

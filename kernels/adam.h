@@ -48,8 +48,10 @@ class Adam {
   // parameters in the same pass: target = (1 - tau) target + tau params (PolyakUpdate). Equal
   // bit for bit to summing, Step and PolyakUpdate one after the other, in one pass over the
   // arrays instead of three. With clipping on, the norm of the whole sum is needed first: then
-  // the passes stay separate. With clear_parts false the parts are left as they are (several
-  // copies of the parameters stepping from the same parts: algo/thread_copies.h).
+  // the passes stay separate. Without clipping grad may be null: the sum then lives only block by
+  // block, in L1 (with clipping null is refused). With clear_parts false the parts are left as
+  // they are (several copies of the parameters stepping from the same parts:
+  // algo/thread_copies.h).
   double StepSum(float* params, float* grad, float* const* parts, int num_parts, float* target,
                  float tau, const RangeRunner& run = {}, bool clear_parts = true);
 

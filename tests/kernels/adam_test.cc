@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <functional>
+#include <stdexcept>
 #include <vector>
 
 #include "kernels/loss.h"
@@ -98,6 +99,7 @@ TEST(Adam, RangeRunnerGivesTheSerialResult) {
 // The fused step on shard gradients equals summing them in order, Step and PolyakUpdate one
 // after the other, bit for bit, with and without clipping, whatever the split (n is not a
 // multiple of the fused pass's block); the parts come back zeroed and grad holds their sum.
+// Without clipping, a step with no gradient buffer and the parts kept is the same step.
 TEST(Adam, StepSumEqualsSumThenStepThenPolyak) {
   const int64_t n = 5000;
   const float tau = 0.005f;
@@ -107,8 +109,9 @@ TEST(Adam, StepSumEqualsSumThenStepThenPolyak) {
       p1[i] = std::sin(0.1f * i);
       t1[i] = std::cos(0.2f * i);
     }
-    auto p2 = p1, t2 = t1;
+    auto p2 = p1, t2 = t1, p3 = p1, t3 = t1;
     Adam separate(n, AdamConfig{1e-2, 0.9, 0.999, 1e-8, clip});
+    Adam no_buffer(n, AdamConfig{1e-2, 0.9, 0.999, 1e-8, clip});
     Adam fused(n, AdamConfig{1e-2, 0.9, 0.999, 1e-8, clip});
     const Adam::RangeRunner runner = [](int64_t size,
                                         const std::function<void(int64_t, int64_t)>& fn) {
@@ -124,6 +127,15 @@ TEST(Adam, StepSumEqualsSumThenStepThenPolyak) {
       const double norm = separate.Step(p1.data(), sum.data());
       PolyakUpdate(t1.data(), p1.data(), n, tau);
 
+      // Without a gradient buffer (no clipping) and with the parts kept: the same step on a
+      // copy, the parts left as they were.
+      if (clip == 0.0) {
+        const auto kept = parts;
+        float* ptrs[] = {parts[0].data(), parts[1].data(), parts[2].data()};
+        EXPECT_EQ(no_buffer.StepSum(p3.data(), nullptr, ptrs, 3, t3.data(), tau, runner, false),
+                  0.0);
+        EXPECT_EQ(parts, kept);
+      }
       std::vector<float> grad(n, 7.0f);
       float* ptrs[] = {parts[0].data(), parts[1].data(), parts[2].data()};
       EXPECT_EQ(fused.StepSum(p2.data(), grad.data(), ptrs, 3, t2.data(), tau, runner), norm);
@@ -132,6 +144,14 @@ TEST(Adam, StepSumEqualsSumThenStepThenPolyak) {
     }
     EXPECT_EQ(p1, p2) << "clip " << clip;
     EXPECT_EQ(t1, t2) << "clip " << clip;
+    if (clip == 0.0) {
+      EXPECT_EQ(p1, p3);
+      EXPECT_EQ(t1, t3);
+      EXPECT_EQ(separate.second_moment(), no_buffer.second_moment());
+    } else {
+      float* none[] = {nullptr};
+      EXPECT_THROW(fused.StepSum(p2.data(), nullptr, none, 0, nullptr, tau), std::invalid_argument);
+    }
     EXPECT_EQ(separate.first_moment(), fused.first_moment());
     EXPECT_EQ(separate.second_moment(), fused.second_moment());
     EXPECT_EQ(fused.step_count(), 3);
