@@ -1,8 +1,8 @@
 # algo: the learner interface and registry, settings tables, BSN specs, the DAG actor, twin
 # critics, replay buffer and the BSAC learner.
 # Data flow: Learner.Observe -> ReplayBuffer; Learner.Learn -> ReplayBuffer.Sample ->
-#            BsacLearner.Update (shards over a oneTBB arena: DagActor / Critic forward and
-#            backward on kernels) -> Adam -> Polyak.
+#            BsacLearner.Update (shards over a oneTBB arena, a copy of the networks per thread:
+#            DagActor / Critic forward and backward on kernels) -> Adam -> Polyak.
 # Depends on kernels, oneTBB (the shard arena) and toml++ (spec files, bsn_toml.cc only).
 add_library(algo STATIC
   actor.cc
