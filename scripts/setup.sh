@@ -17,8 +17,8 @@ BSAC_CI_PACKAGES=(clang libclang-rt-14-dev)
 
 # The ThreadSanitizer pass (scripts/test.sh): the tests that run threads, and their programs.
 BSAC_TSAN_TARGETS=(pool_test mujoco_handlers_test gemm_test actor_test bsac_test td3_test
-                   ppo_run_test)
-BSAC_TSAN_TESTS='^(Pool\.|MujocoHandlers\.|Gemm\.Concurrent|ActorPresets/.*ForwardSplit|Actor\.ForwardSplit|BsacDeterminism\.|BsacLearner\.ActOnTwoThreads|Td3Learner\.ThreadCount|PpoRun\.TrainsEvaluatesAndResumesExactly)'
+                   ppo_run_test shard_arena_test)
+BSAC_TSAN_TESTS='^(Pool\.|MujocoHandlers\.|Gemm\.Concurrent|ActorPresets/.*ForwardSplit|Actor\.ForwardSplit|BsacDeterminism\.|BsacLearner\.ActOnTwoThreads|Td3Learner\.ThreadCount|ShardArena\.|PpoRun\.TrainsEvaluatesAndResumesExactly)'
 
 # The libFuzzer harnesses (tests/fuzz).
 BSAC_FUZZ_TARGETS=(fuzz_bsn_spec fuzz_run_config fuzz_grid fuzz_checkpoint fuzz_replay_dump
