@@ -34,9 +34,9 @@ namespace fs = std::filesystem;
 using bsac::testing::BsacBinary;
 using bsac::testing::RunProcess;
 
-std::vector<std::string> TrainArgs(const fs::path& out, int steps) {
+std::vector<std::string> TrainArgs(const fs::path& out, int steps, int batch = 64) {
   return {BsacBinary(), "train", "--env", "Hopper-v2", "--bsn", "hopper-3p", "--hidden", "32",
-          "--batch", "64", "--steps", std::to_string(steps), "--random-steps", "500",
+          "--batch", std::to_string(batch), "--steps", std::to_string(steps), "--random-steps", "500",
           "--eval-every", "1000", "--eval-episodes", "2", "--threads", "2", "--seed", "3",
           "--out", out.string(), "--log-every", "0.2"};
 }
@@ -180,6 +180,20 @@ TEST(Resume, SigtermThenResumeEqualsTheUninterruptedRun) {
   const auto resumed = RunProcess({BsacBinary(), "resume", cut.string()});
   ASSERT_EQ(resumed.exit_code, 0) << resumed.err << resumed.out;
   EXPECT_NE(resumed.out.find("continues exactly"), std::string::npos) << resumed.out;
+  EXPECT_TRUE(SameFinalParameters(whole, cut));
+}
+
+// At batch 256 (two shards) each of the two threads steps its own copy of the networks
+// (algo/thread_copies.h); a resumed run loads the checkpoint into the learner's own arenas, and
+// the second thread's copy must follow them for the run to continue exactly.
+TEST(Resume, TwoThreadsWithACopyEachResumeExactly) {
+  const fs::path whole = Fresh("resume_copies_whole"), cut = Fresh("resume_copies_cut");
+  ASSERT_EQ(RunProcess(TrainArgs(whole, 2000, 256)).exit_code, 0);
+  ASSERT_EQ(RunProcess(TrainArgs(cut, 1000, 256)).exit_code, 0);
+  ASSERT_NO_FATAL_FAILURE(PlanSteps(cut, 1000, 2000));
+  const auto r = RunProcess({BsacBinary(), "resume", cut.string()});
+  ASSERT_EQ(r.exit_code, 0) << r.err << r.out;
+  EXPECT_NE(r.out.find("continues exactly"), std::string::npos) << r.out;
   EXPECT_TRUE(SameFinalParameters(whole, cut));
 }
 
