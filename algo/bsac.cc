@@ -143,7 +143,6 @@ BsacLearner::BsacLearner(BsnSpec spec, int obs_size, std::vector<float> action_s
   copies_.Add(&actor_params_, &actor_opt_, nullptr);
   copies_.Add(&critic_params_, &critic_opt_, v_net ? nullptr : &critic_target_params_);
   copies_.Add(&value_params_, &value_opt_, v_net ? &value_target_params_ : nullptr);
-  copies_.Resize(arena_->threads());
   settings_ = BsacSettingsTable().Make(config_);
   settings_->MarkAllGiven();
   InitCollection({config_.batch, config_.replay_capacity, config_.random_steps,
@@ -195,12 +194,15 @@ void BsacLearner::RunShards(int batch, const std::function<void(Shard&, int, int
       sh.value_grad.assign(value_params_.size(), 0.0f);
     }
   }
-  copies_.Refresh();
-  arena_->ForEach(count, [&](int i) {
-    Shard& sh = *shards_[i];
+  const auto zero_stale = [this](Shard& sh) {
     for (auto grads : stale_grads_) std::fill((sh.*grads).begin(), (sh.*grads).end(), 0.0f);
-    fn(sh, i * shard, std::min(shard, batch - i * shard));
+  };
+  arena_->ForEach(count, [&](int i) {
+    zero_stale(*shards_[i]);
+    fn(*shards_[i], i * shard, std::min(shard, batch - i * shard));
   });
+  // Shards of an earlier, larger batch (direct callers may change the batch).
+  for (size_t i = count; i < shards_.size(); ++i) zero_stale(*shards_[i]);
   stale_grads_.clear();
 }
 
@@ -211,10 +213,8 @@ void BsacLearner::StepOnShards(int net, std::vector<float> Shard::*grads, int sh
   grad_parts_.resize(shards);  // no allocation after the first update
   for (int i = 0; i < shards; ++i) grad_parts_[i] = (shards_[i].get()->*grads).data();
   const float tau = static_cast<float>(config_.tau);
-  // One shard (a small batch) runs on one thread: the originals alone, the copies refreshed
-  // from them when next used.
-  if (copies_.copies() > 1 && shards >= copies_.copies()) {
-    arena_->ForEachSlot([&](int copy) {
+  if (copies_.copies() > 1) {
+    arena_->ForEachSlot(copies_.copies(), [&](int copy) {
       copies_.Step(net, copy, grad_parts_.data(), shards, with_target, tau);
     });
     copies_.Stepped(net);
@@ -241,7 +241,7 @@ void BsacLearner::UpdateCritic(const ReplayBatch& batch, uint64_t update_index,
   const bool v_net = config_.variant == Variant::kValueNetwork;
 
   RunShards(bsz, [&](Shard& sh, int begin, int size) {
-    const int copy = arena_->Slot();
+    const int copy = copies_.For(arena_->Slot());
     const float* actor = copies_.Params(kActor, copy);
     const float* critic = copies_.Params(kCritic, copy);
     const float* obs = batch.obs.data() + int64_t{begin} * o;
@@ -323,11 +323,13 @@ UpdateStats BsacLearner::Update(const ReplayBatch& batch, uint64_t update_index,
   const uint64_t seed = config_.seed;
 
   UpdateStats stats;
+  // A copy of the networks for each thread that runs a shard (one shard: the originals alone).
+  copies_.Prepare(std::min(arena_->threads(), shards));
   UpdateCritic(batch, update_index, noise, c, stats);
 
   // Actor: reparameterised actions through the updated critics.
   RunShards(bsz, [&](Shard& sh, int begin, int size) {
-    const int copy = arena_->Slot();
+    const int copy = copies_.For(arena_->Slot());
     const float* actor = copies_.Params(kActor, copy);
     const float* critic = copies_.Params(kCritic, copy);
     const float* obs = batch.obs.data() + int64_t{begin} * o;

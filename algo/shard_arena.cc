@@ -118,8 +118,8 @@ int ShardArena::Slot() const {
   return slot >= 0 && slot < threads() ? slot : 0;
 }
 
-void ShardArena::ForEachSlot(const std::function<void(int)>& fn) {
-  const int n = threads();
+void ShardArena::ForEachSlot(int count, const std::function<void(int)>& fn) {
+  const int n = std::clamp(count, 1, threads());
   if (n == 1) {
     fn(0);
     return;
@@ -130,7 +130,7 @@ void ShardArena::ForEachSlot(const std::function<void(int)>& fn) {
   for (int i = 0; i < n; ++i) claimed[i].store(false, std::memory_order_relaxed);
   ForEach(n, [&](int) {
     int slot = Slot();
-    if (claimed[slot].exchange(true)) {
+    if (slot >= n || claimed[slot].exchange(true)) {
       slot = 0;
       while (claimed[slot].exchange(true)) ++slot;
     }

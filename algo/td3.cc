@@ -133,7 +133,6 @@ Td3Learner::Td3Learner(BsnSpec spec, int obs_size, std::vector<float> action_sca
   critic_opt_ = kernels::Adam(critic_params_.size(), adam(config_.critic_lr));
   copies_.Add(&actor_params_, &actor_opt_, &actor_target_params_);
   copies_.Add(&critic_params_, &critic_opt_, &critic_target_params_);
-  copies_.Resize(arena_.threads());
   settings_ = Td3SettingsTable().Make(config_);
   settings_->MarkAllGiven();
   InitCollection({config_.batch, config_.replay_capacity, config_.random_steps,
@@ -177,12 +176,15 @@ void Td3Learner::RunShards(int batch, const std::function<void(Shard&, int, int)
       sh.critic_grad.assign(critic_params_.size(), 0.0f);
     }
   }
-  copies_.Refresh();
-  arena_.ForEach(count, [&](int i) {
-    Shard& sh = *shards_[i];
+  const auto zero_stale = [this](Shard& sh) {
     for (auto grads : stale_grads_) std::fill((sh.*grads).begin(), (sh.*grads).end(), 0.0f);
-    fn(sh, i * shard, std::min(shard, batch - i * shard));
+  };
+  arena_.ForEach(count, [&](int i) {
+    zero_stale(*shards_[i]);
+    fn(*shards_[i], i * shard, std::min(shard, batch - i * shard));
   });
+  // Shards of an earlier, larger batch (direct callers may change the batch).
+  for (size_t i = count; i < shards_.size(); ++i) zero_stale(*shards_[i]);
   stale_grads_.clear();
 }
 
@@ -191,7 +193,7 @@ void Td3Learner::Step(Net net, std::vector<float> Shard::*grads, int shards, boo
   for (int i = 0; i < shards; ++i) grad_parts_[i] = (shards_[i].get()->*grads).data();
   const float tau = static_cast<float>(config_.tau);
   if (copies) {
-    arena_.ForEachSlot([&](int copy) {
+    arena_.ForEachSlot(copies_.copies(), [&](int copy) {
       copies_.Step(net, copy, grad_parts_.data(), shards, false, tau);
     });
     copies_.Stepped(net);
@@ -209,8 +211,9 @@ Td3Stats Td3Learner::Update(const ReplayBatch& batch, uint64_t update_index,
   const int bsz = batch.batch, a = actor_.action_size(), o = actor_.obs_size();
   const int heads = critic_.heads();
   const int shards = (bsz + ShardSize(bsz) - 1) / ShardSize(bsz);
-  // One shard runs on one thread: then the originals alone (the copies refreshed when next used).
-  const bool copies = copies_.copies() > 1 && shards >= copies_.copies();
+  // A copy of the networks for each thread that runs a shard (one shard: the originals alone).
+  copies_.Prepare(std::min(arena_.threads(), shards));
+  const bool copies = copies_.copies() > 1;
   const float gamma = static_cast<float>(config_.gamma), inv_b = 1.0f / bsz;
   const float sigma = static_cast<float>(config_.policy_noise);
   const float clip = static_cast<float>(config_.noise_clip);
@@ -218,7 +221,7 @@ Td3Stats Td3Learner::Update(const ReplayBatch& batch, uint64_t update_index,
 
   // Critic.
   RunShards(bsz, [&](Shard& sh, int begin, int size) {
-    const int copy = arena_.Slot();
+    const int copy = copies_.For(arena_.Slot());
     const float* critic = copies_.Params(kCritic, copy);
     const float* obs = batch.obs.data() + int64_t{begin} * o;
     const float* next_obs = batch.next_obs.data() + int64_t{begin} * o;
@@ -278,7 +281,7 @@ Td3Stats Td3Learner::Update(const ReplayBatch& batch, uint64_t update_index,
   stats.actor_loss = last_.actor_loss;
   if ((update_index + 1) % static_cast<uint64_t>(config_.policy_delay) == 0) {
     RunShards(bsz, [&](Shard& sh, int begin, int size) {
-      const int copy = arena_.Slot();
+      const int copy = copies_.For(arena_.Slot());
       const float* actor = copies_.Params(kActor, copy);
       const float* critic = copies_.Params(kCritic, copy);
       const float* obs = batch.obs.data() + int64_t{begin} * o;
@@ -300,7 +303,7 @@ Td3Stats Td3Learner::Update(const ReplayBatch& batch, uint64_t update_index,
     Step(kActor, &Shard::actor_grad, shards, copies);
     const float tau = static_cast<float>(config_.tau);
     if (copies) {
-      arena_.ForEachSlot([&](int copy) {
+      arena_.ForEachSlot(copies_.copies(), [&](int copy) {
         copies_.Polyak(kActor, copy, tau);
         copies_.Polyak(kCritic, copy, tau);
       });

@@ -94,6 +94,8 @@ class Td3Learner final : public OffPolicyLearner {
   kernels::ParamArena& critic_params() { return critic_params_; }
   kernels::ParamArena& actor_target_params() { return actor_target_params_; }
   kernels::ParamArena& critic_target_params() { return critic_target_params_; }
+  kernels::Adam& actor_optimizer() { return actor_opt_; }
+  kernels::Adam& critic_optimizer() { return critic_opt_; }
   // Multiply-adds x 2 of one update per sample, the actor's part counted every update.
   double UpdateFlopsPerSample() const;
 

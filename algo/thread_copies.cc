@@ -21,12 +21,17 @@ int ThreadCopies::Add(kernels::ParamArena* params, kernels::Adam* opt,
   return static_cast<int>(nets_.size()) - 1;
 }
 
-void ThreadCopies::Resize(int copies) {
-  copies_ = std::max(1, copies);
-  for (Net& net : nets_) {
-    net.copies.assign(copies_ - 1, Copy{});
-    if (copies_ > 1) CopyOriginal(net);
+void ThreadCopies::Prepare(int copies) {
+  copies = std::max(1, copies);
+  if (copies != copies_) {
+    copies_ = copies;
+    for (Net& net : nets_) {
+      net.copies.assign(copies_ - 1, Copy{});
+      if (copies_ > 1) CopyOriginal(net);
+    }
+    return;
   }
+  Refresh();
 }
 
 void ThreadCopies::CopyOriginal(Net& net) {
@@ -48,17 +53,20 @@ void ThreadCopies::Record(Net& net) {
   net.params_generation = net.params->generation();
   net.target_generation = net.target != nullptr ? net.target->generation() : 0;
   net.opt_steps = net.opt->step_count();
+  net.opt_lr = net.opt->config().lr;
 }
 
 void ThreadCopies::Refresh() {
   if (copies_ == 1) return;
   for (Net& net : nets_) {
     // A checkpoint's load writes the values (a new generation) and the moments with the step
-    // count; a write of moments alone, at the same step count, would go unnoticed.
+    // count; a write of moments alone, at the same step count, would go unnoticed (nothing
+    // does that).
     const bool changed = net.params->generation() != net.params_generation ||
                          (net.target != nullptr &&
                           net.target->generation() != net.target_generation) ||
-                         net.opt->step_count() != net.opt_steps;
+                         net.opt->step_count() != net.opt_steps ||
+                         net.opt->config().lr != net.opt_lr;
     if (changed) CopyOriginal(net);
   }
 }

@@ -30,11 +30,13 @@ class ThreadCopies {
   // A trained network: its parameters, its optimiser and its target network (may be null).
   // Returns its index. The pointers must outlive this object.
   int Add(kernels::ParamArena* params, kernels::Adam* opt, kernels::ParamArena* target);
-  // Keeps `copies` copies of every network (1: the originals only).
-  void Resize(int copies);
+  // Before an update: keeps `copies` copies of every network (1: the originals only; a learner
+  // asks for one per thread that runs a shard), and copies every original that changed since
+  // the last Step (values, targets, step count or learning rate) to the others.
+  void Prepare(int copies);
   int copies() const { return copies_; }
-  // Copies every original that changed since the last Step to the other copies.
-  void Refresh();
+  // The copy the thread in `slot` (ShardArena::Slot) reads: its own, or the originals.
+  int For(int slot) const { return slot < copies_ ? slot : 0; }
 
   const float* Params(int net, int copy) const;
   const float* Target(int net, int copy) const;
@@ -58,10 +60,12 @@ class ThreadCopies {
     kernels::ParamArena* target = nullptr;
     uint64_t params_generation = 0, target_generation = 0;
     int64_t opt_steps = -1;
+    double opt_lr = 0;
     std::vector<Copy> copies;  // copies 1.. (index copy - 1)
   };
   void CopyOriginal(Net& net);
   void Record(Net& net);
+  void Refresh();
 
   int copies_ = 1;
   std::vector<Net> nets_;

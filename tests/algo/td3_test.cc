@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <map>
+#include <memory>
 #include <random>
 
 #include "algo/bsn.h"
@@ -148,6 +149,45 @@ TEST(Td3Learner, ThreadCountDoesNotChangeTheBitsAndTheDelayHolds) {
   Td3Config d = DdpgDefaults();
   d.hidden = 32;
   EXPECT_NE(actor_of(d, 0), actor_of(d, 1));  // DDPG: every update
+}
+
+// On two threads each thread steps its own copy of the actor, the critics and their targets
+// (algo/thread_copies.h). A write between updates (values, moments, step count, as a load does)
+// must reach every copy, and a smaller batch of one shard in between (the originals alone, the
+// other shards' gradient buffers left to zero) must change nothing either: 1 and 2 threads stay
+// equal through it all, actor steps and Polyak included (policy delay 2).
+TEST(Td3Learner, TwoThreadsFollowWritesAndBatchChanges) {
+  Td3Config c;
+  c.hidden = 256;  // shards long enough for the second thread to take one
+  std::vector<std::unique_ptr<Td3Learner>> learners;
+  for (int threads : {1, 2}) {
+    learners.push_back(
+        std::make_unique<Td3Learner>(MakeBsnPreset("hopper-3p", 3), 11, std::vector<float>{1, 1, 1},
+                                     c, threads));
+  }
+  const auto all = [](Td3Learner& l) {
+    std::vector<float> v;
+    for (auto* a : {&l.actor_params(), &l.critic_params(), &l.actor_target_params(),
+                    &l.critic_target_params()}) {
+      v.insert(v.end(), a->data(), a->data() + a->size());
+    }
+    return v;
+  };
+  for (int u = 0; u < 12; ++u) {
+    const int batch = u == 9 ? 64 : 256;
+    for (auto& l : learners) {
+      l->Update(RandomBatch(11, 3, batch, u), u);
+      if (u == 4) {
+        for (auto* a : {&l->actor_params(), &l->critic_target_params()}) {
+          float* v = a->data();
+          for (int64_t i = 0; i < a->size(); ++i) v[i] = 0.9f * v[i] - 0.02f;
+        }
+        for (float& m : l->critic_optimizer().first_moment()) m *= 0.5f;
+        l->critic_optimizer().set_step_count(l->critic_optimizer().step_count() + 50);
+      }
+    }
+    ASSERT_EQ(all(*learners[0]), all(*learners[1])) << "after update " << u;
+  }
 }
 
 // Batch-1 actions follow the actor through 20 updates (10 actor steps) and a write
