@@ -69,38 +69,31 @@ TEST(ShardArena, AdaptiveArenaRunsEveryIndexOnceOnEitherCount) {
   }
 }
 
+// Runs ForEachSlot(count) and checks that slots [0, count) ran once each and no other slot ran.
+void ExpectEverySlotOnce(ShardArena& arena, int count) {
+  std::vector<std::atomic<int>> hits(arena.threads());
+  arena.ForEachSlot(count, [&](int slot) {
+    ASSERT_GE(slot, 0);
+    ASSERT_LT(slot, arena.threads());
+    hits[slot].fetch_add(1);
+  });
+  for (int s = 0; s < arena.threads(); ++s) EXPECT_EQ(hits[s].load(), s < count ? 1 : 0) << s;
+}
+
 // ForEachSlot runs every slot in [0, count) exactly once: on two threads, on one (while the
 // governor prefers one: both tasks land on the calling thread and the second must take the
 // other slot), and on two of four threads, where a thread's own slot may lie outside the count.
 TEST(ShardArena, ForEachSlotRunsEverySlotOnce) {
   for (bool adaptive : {false, true}) {
     ShardArena arena(2, adaptive, 8, 2);
-    for (int call = 0; call < 40; ++call) {
-      std::atomic<int> hits[2] = {0, 0};
-      arena.ForEachSlot(2, [&](int slot) {
-        ASSERT_GE(slot, 0);
-        ASSERT_LT(slot, 2);
-        hits[slot].fetch_add(1);
-      });
-      EXPECT_EQ(hits[0].load(), 1);
-      EXPECT_EQ(hits[1].load(), 1);
-    }
+    for (int call = 0; call < 40; ++call) ExpectEverySlotOnce(arena, 2);
   }
   ShardArena four(4, false);
-  for (int call = 0; call < 40; ++call) {
-    std::atomic<int> hits[4] = {0, 0, 0, 0};
-    four.ForEachSlot(2, [&](int slot) {
-      ASSERT_GE(slot, 0);
-      ASSERT_LT(slot, 4);
-      hits[slot].fetch_add(1);
-    });
-    EXPECT_EQ(hits[0].load(), 1);
-    EXPECT_EQ(hits[1].load(), 1);
-    EXPECT_EQ(hits[2].load() + hits[3].load(), 0);
-  }
+  for (int call = 0; call < 40; ++call) ExpectEverySlotOnce(four, 2);
   ShardArena one(1);
+  ExpectEverySlotOnce(one, 1);
   int runs = 0;
-  one.ForEachSlot(2, [&](int slot) { runs += slot == 0; });
+  one.ForEachSlot(2, [&](int slot) { runs += slot == 0; });  // clamped to the one thread
   EXPECT_EQ(runs, 1);
   EXPECT_EQ(one.Slot(), 0);
 }
