@@ -194,6 +194,7 @@ void BsacLearner::RunShards(int batch, const std::function<void(Shard&, int, int
       sh.value_grad.assign(value_params_.size(), 0.0f);
     }
   }
+  copies_.Refresh();  // after a step of the originals alone
   const auto zero_stale = [this](Shard& sh) {
     for (auto grads : stale_grads_) std::fill((sh.*grads).begin(), (sh.*grads).end(), 0.0f);
   };
@@ -214,10 +215,12 @@ void BsacLearner::StepOnShards(int net, std::vector<float> Shard::*grads, int sh
   for (int i = 0; i < shards; ++i) grad_parts_[i] = (shards_[i].get()->*grads).data();
   const float tau = static_cast<float>(config_.tau);
   if (copies_.copies() > 1) {
-    arena_->ForEachSlot(copies_.copies(), [&](int copy) {
-      copies_.Step(net, copy, grad_parts_.data(), shards, with_target, tau);
-    });
-    copies_.Stepped(net);
+    // While one thread is faster the originals step alone (the copies catch up by copying).
+    const int ran = arena_->ForEachSlot(
+        copies_.copies(),
+        [&](int copy) { copies_.Step(net, copy, grad_parts_.data(), shards, with_target, tau); },
+        true);
+    copies_.Stepped(net, ran);
     stale_grads_.push_back(grads);
     return;
   }

@@ -91,25 +91,29 @@ void Governed(bool adaptive, ThreadGovernor& governor, Run&& run) {
 }
 }  // namespace
 
+void ShardArena::Parallel(int count, const std::function<void(int)>& fn) {
+  ForkJoin edges;
+  edges.Spawning();
+  impl_->arena.execute([&] {
+    tbb::parallel_for(
+        tbb::blocked_range<int>(0, count, 1),
+        [&](const tbb::blocked_range<int>& r) {
+          edges.TaskBegins();
+          for (int i = r.begin(); i != r.end(); ++i) fn(i);
+          edges.TaskEnds();
+        },
+        tbb::static_partitioner());
+  });
+  edges.Joined();
+}
+
 void ShardArena::ForEach(int count, const std::function<void(int)>& fn) {
   Governed(impl_->adaptive, impl_->governor, [&](int threads) {
     if (threads == 1) {
       for (int i = 0; i < count; ++i) fn(i);
       return;
     }
-    ForkJoin edges;
-    edges.Spawning();
-    impl_->arena.execute([&] {
-      tbb::parallel_for(
-          tbb::blocked_range<int>(0, count, 1),
-          [&](const tbb::blocked_range<int>& r) {
-            edges.TaskBegins();
-            for (int i = r.begin(); i != r.end(); ++i) fn(i);
-            edges.TaskEnds();
-          },
-          tbb::static_partitioner());
-    });
-    edges.Joined();
+    Parallel(count, fn);
   });
 }
 
@@ -118,24 +122,33 @@ int ShardArena::Slot() const {
   return slot >= 0 && slot < threads() ? slot : 0;
 }
 
-void ShardArena::ForEachSlot(int count, const std::function<void(int)>& fn) {
+int ShardArena::ForEachSlot(int count, const std::function<void(int)>& fn, bool first_alone) {
   const int n = std::clamp(count, 1, threads());
   if (n == 1) {
     fn(0);
-    return;
+    return 1;
   }
-  // A task runs on whichever thread takes it: it claims the thread's own slot, or the first
-  // unclaimed one when two tasks land on one thread, so that every slot runs exactly once.
-  std::atomic<bool>* claimed = impl_->claimed.get();
-  for (int i = 0; i < n; ++i) claimed[i].store(false, std::memory_order_relaxed);
-  ForEach(n, [&](int) {
-    int slot = Slot();
-    if (slot >= n || claimed[slot].exchange(true)) {
-      slot = 0;
-      while (claimed[slot].exchange(true)) ++slot;
+  int ran = n;
+  Governed(impl_->adaptive, impl_->governor, [&](int threads) {
+    if (threads == 1) {
+      ran = first_alone ? 1 : n;
+      for (int slot = 0; slot < ran; ++slot) fn(slot);
+      return;
     }
-    fn(slot);
+    // A task runs on whichever thread takes it: it claims the thread's own slot, or the first
+    // unclaimed one when two tasks land on one thread, so that every slot runs exactly once.
+    std::atomic<bool>* claimed = impl_->claimed.get();
+    for (int i = 0; i < n; ++i) claimed[i].store(false, std::memory_order_relaxed);
+    Parallel(n, [&](int) {
+      int slot = Slot();
+      if (slot >= n || claimed[slot].exchange(true)) {
+        slot = 0;
+        while (claimed[slot].exchange(true)) ++slot;
+      }
+      fn(slot);
+    });
   });
+  return ran;
 }
 
 void ShardArena::Ranges(int64_t n, const std::function<void(int64_t, int64_t)>& fn) {

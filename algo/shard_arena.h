@@ -50,10 +50,11 @@ class ShardArena {
   void ForEach(int count, const std::function<void(int)>& fn);
   // The calling thread's slot in [0, threads()): 0 outside the arena's parallel calls.
   int Slot() const;
-  // fn(slot) once for every slot in [0, count), count <= threads(), on that many threads at once
-  // (or one after the other while the governor prefers one thread); each thread takes its own
-  // slot first, so that per-thread data stays with the thread that uses it in ForEach.
-  void ForEachSlot(int count, const std::function<void(int slot)>& fn);
+  // fn(slot) once for every slot in [0, count), count <= threads(), on that many threads at once;
+  // each thread takes its own slot first, so that per-thread data stays with the thread that
+  // uses it in ForEach. While the governor prefers one thread the slots run one after the
+  // other, or, with `first_alone`, slot 0 alone. Returns the number of slots that ran.
+  int ForEachSlot(int count, const std::function<void(int slot)>& fn, bool first_alone = false);
   // fn over [0, n) in fixed ranges, for element-wise passes whose results do not depend on the
   // split (gradient sums, Adam, Polyak).
   void Ranges(int64_t n, const std::function<void(int64_t, int64_t)>& fn);
@@ -61,6 +62,8 @@ class ShardArena {
 
  private:
   struct Impl;
+  // fn(i) for i in [0, count) on the arena's threads, statically partitioned.
+  void Parallel(int count, const std::function<void(int)>& fn);
   std::unique_ptr<Impl> impl_;
 };
 

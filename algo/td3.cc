@@ -176,6 +176,7 @@ void Td3Learner::RunShards(int batch, const std::function<void(Shard&, int, int)
       sh.critic_grad.assign(critic_params_.size(), 0.0f);
     }
   }
+  copies_.Refresh();  // after a step of the originals alone
   const auto zero_stale = [this](Shard& sh) {
     for (auto grads : stale_grads_) std::fill((sh.*grads).begin(), (sh.*grads).end(), 0.0f);
   };
@@ -193,10 +194,11 @@ void Td3Learner::Step(Net net, std::vector<float> Shard::*grads, int shards, boo
   for (int i = 0; i < shards; ++i) grad_parts_[i] = (shards_[i].get()->*grads).data();
   const float tau = static_cast<float>(config_.tau);
   if (copies) {
-    arena_.ForEachSlot(copies_.copies(), [&](int copy) {
-      copies_.Step(net, copy, grad_parts_.data(), shards, false, tau);
-    });
-    copies_.Stepped(net);
+    // While one thread is faster the originals step alone (the copies catch up by copying).
+    const int ran = arena_.ForEachSlot(
+        copies_.copies(),
+        [&](int copy) { copies_.Step(net, copy, grad_parts_.data(), shards, false, tau); }, true);
+    copies_.Stepped(net, ran);
     stale_grads_.push_back(grads);
     return;
   }
@@ -303,12 +305,15 @@ Td3Stats Td3Learner::Update(const ReplayBatch& batch, uint64_t update_index,
     Step(kActor, &Shard::actor_grad, shards, copies);
     const float tau = static_cast<float>(config_.tau);
     if (copies) {
-      arena_.ForEachSlot(copies_.copies(), [&](int copy) {
-        copies_.Polyak(kActor, copy, tau);
-        copies_.Polyak(kCritic, copy, tau);
-      });
-      copies_.Stepped(kActor);
-      copies_.Stepped(kCritic);
+      const int ran = arena_.ForEachSlot(
+          copies_.copies(),
+          [&](int copy) {
+            copies_.Polyak(kActor, copy, tau);
+            copies_.Polyak(kCritic, copy, tau);
+          },
+          true);
+      copies_.Stepped(kActor, ran);
+      copies_.Stepped(kCritic, ran);
     } else {
       for (auto [target, source] : {std::pair{&actor_target_params_, &actor_params_},
                                     std::pair{&critic_target_params_, &critic_params_}}) {

@@ -54,6 +54,7 @@ void ThreadCopies::Record(Net& net) {
   net.target_generation = net.target != nullptr ? net.target->generation() : 0;
   net.opt_steps = net.opt->step_count();
   net.opt_lr = net.opt->config().lr;
+  net.behind = false;
 }
 
 void ThreadCopies::Refresh() {
@@ -62,7 +63,7 @@ void ThreadCopies::Refresh() {
     // A checkpoint's load writes the values (a new generation) and the moments with the step
     // count; a write of moments alone, at the same step count, would go unnoticed (nothing
     // does that).
-    const bool changed = net.params->generation() != net.params_generation ||
+    const bool changed = net.behind || net.params->generation() != net.params_generation ||
                          (net.target != nullptr &&
                           net.target->generation() != net.target_generation) ||
                          net.opt->step_count() != net.opt_steps ||
@@ -109,6 +110,13 @@ void ThreadCopies::Polyak(int net, int copy, float tau) {
                         tau);
 }
 
-void ThreadCopies::Stepped(int net) { Record(nets_[net]); }
+void ThreadCopies::Stepped(int net, int ran) {
+  Net& n = nets_[net];
+  if (ran < copies_) {
+    n.behind = true;
+  } else if (!n.behind) {
+    Record(n);
+  }
+}
 
 }  // namespace bsac::algo

@@ -31,8 +31,7 @@ class ThreadCopies {
   // Returns its index. The pointers must outlive this object.
   int Add(kernels::ParamArena* params, kernels::Adam* opt, kernels::ParamArena* target);
   // Before an update: keeps `copies` copies of every network (1: the originals only; a learner
-  // asks for one per thread that runs a shard), and copies every original that changed since
-  // the last Step (values, targets, step count or learning rate) to the others.
+  // asks for one per thread that runs a shard), then Refresh.
   void Prepare(int copies);
   int copies() const { return copies_; }
   // The copy the thread in `slot` (ShardArena::Slot) reads: its own, or the originals.
@@ -46,8 +45,13 @@ class ThreadCopies {
   void Step(int net, int copy, float* const* parts, int num_parts, bool with_target, float tau);
   // target = (1 - tau) target + tau params, on copy `copy` only.
   void Polyak(int net, int copy, float tau);
-  // After every copy of `net` stepped: the originals' present state is the copies' state.
-  void Stepped(int net);
+  // After a step of `net` on `ran` copies (ShardArena::ForEachSlot's count): with all of them
+  // the originals' present state is every copy's; with fewer (the originals alone, while one
+  // thread is faster) the others are copied again at the next Refresh.
+  void Stepped(int net, int ran);
+  // Copies every original that changed since its last step on every copy (values, targets,
+  // step count, learning rate) to the others.
+  void Refresh();
 
  private:
   struct Copy {
@@ -61,11 +65,11 @@ class ThreadCopies {
     uint64_t params_generation = 0, target_generation = 0;
     int64_t opt_steps = -1;
     double opt_lr = 0;
+    bool behind = false;  // copies 1.. missed a step of the originals
     std::vector<Copy> copies;  // copies 1.. (index copy - 1)
   };
   void CopyOriginal(Net& net);
   void Record(Net& net);
-  void Refresh();
 
   int copies_ = 1;
   std::vector<Net> nets_;

@@ -155,15 +155,19 @@ TEST(Td3Learner, ThreadCountDoesNotChangeTheBitsAndTheDelayHolds) {
 // (algo/thread_copies.h). A write between updates (values, moments, step count, as a load does)
 // must reach every copy, and a smaller batch of one shard in between (the originals alone, the
 // other shards' gradient buffers left to zero) must change nothing either: 1 and 2 threads stay
-// equal through it all, actor steps and Polyak included (policy delay 2).
+// equal through it all, actor steps and Polyak included (policy delay 2). The third learner's
+// adaptive arena switches between one thread (the originals step alone, the copies catch up)
+// and two every few calls.
 TEST(Td3Learner, TwoThreadsFollowWritesAndBatchChanges) {
   Td3Config c;
   c.hidden = 256;  // shards long enough for the second thread to take one
   std::vector<std::unique_ptr<Td3Learner>> learners;
-  for (int threads : {1, 2}) {
+  for (int threads : {1, 2, 2}) {
+    if (learners.size() == 2) ShardArena::SetAdaptiveDefault(true, 8, 2);
     learners.push_back(
         std::make_unique<Td3Learner>(MakeBsnPreset("hopper-3p", 3), 11, std::vector<float>{1, 1, 1},
                                      c, threads));
+    ShardArena::SetAdaptiveDefault(false);
   }
   const auto all = [](Td3Learner& l) {
     std::vector<float> v;
@@ -173,7 +177,7 @@ TEST(Td3Learner, TwoThreadsFollowWritesAndBatchChanges) {
     }
     return v;
   };
-  for (int u = 0; u < 12; ++u) {
+  for (int u = 0; u < 24; ++u) {
     const int batch = u == 9 ? 64 : 256;
     for (auto& l : learners) {
       l->Update(RandomBatch(11, 3, batch, u), u);
@@ -187,6 +191,7 @@ TEST(Td3Learner, TwoThreadsFollowWritesAndBatchChanges) {
       }
     }
     ASSERT_EQ(all(*learners[0]), all(*learners[1])) << "after update " << u;
+    ASSERT_EQ(all(*learners[0]), all(*learners[2])) << "adaptive, after update " << u;
   }
 }
 
