@@ -16,8 +16,9 @@ busy=
 trap 'rm -rf "$out"; if [ -n "$busy" ]; then kill "$busy" 2>/dev/null || true; fi' EXIT
 
 run() {  # run <condition> <round>
-  "$bench" --benchmark_filter="$rows" --benchmark_min_time=2 --benchmark_format=csv \
-    2>/dev/null | sed -n '/^name,/,$p' > "$out/$1-$2.csv"
+  # JSON: the CSV reporter refuses rows whose counters differ (two-thread rows add the machine's).
+  "$bench" --benchmark_filter="$rows" --benchmark_min_time=2 --benchmark_format=json \
+    2>/dev/null > "$out/$1-$2.json"
 }
 
 for ((r = 0; r < rounds; r++)); do
@@ -32,11 +33,11 @@ for ((r = 0; r < rounds; r++)); do
 done
 
 /usr/bin/python3 - "$out" <<'PY'
-import collections, csv, glob, os, re, sys
+import collections, glob, json, os, re, sys
 rates = collections.defaultdict(list)  # (row, threads, condition) -> updates/s
-for path in glob.glob(os.path.join(sys.argv[1], "*.csv")):
+for path in glob.glob(os.path.join(sys.argv[1], "*.json")):
     condition = os.path.basename(path).split("-")[0]
-    for rec in csv.DictReader(open(path)):
+    for rec in json.load(open(path))["benchmarks"]:
         m = re.match(r"(.*)/threads:(\d+)", rec["name"])
         if m and rec.get("updates_per_s"):
             rates[(m.group(1), int(m.group(2)), condition)].append(float(rec["updates_per_s"]))
