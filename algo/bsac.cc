@@ -213,24 +213,10 @@ void BsacLearner::StepOnShards(int net, std::vector<float> Shard::*grads, int sh
                                bool with_target) {
   grad_parts_.resize(shards);  // no allocation after the first update
   for (int i = 0; i < shards; ++i) grad_parts_[i] = (shards_[i].get()->*grads).data();
-  const float tau = static_cast<float>(config_.tau);
-  if (copies_.copies() > 1) {
-    // While one thread is faster the originals step alone (the copies catch up by copying).
-    const int ran = arena_->ForEachSlot(
-        copies_.copies(),
-        [&](int copy) { copies_.Step(net, copy, grad_parts_.data(), shards, with_target, tau); },
-        true);
-    copies_.Stepped(net, ran);
+  if (copies_.Step(*arena_, net, grad_parts_.data(), shards, with_target,
+                   static_cast<float>(config_.tau))) {
     stale_grads_.push_back(grads);
-    return;
   }
-  kernels::ParamArena& arena = net == kActor ? actor_params_ : net == kCritic ? critic_params_ : value_params_;
-  kernels::Adam& opt = net == kActor ? actor_opt_ : net == kCritic ? critic_opt_ : value_opt_;
-  kernels::ParamArena* target = !with_target ? nullptr
-                                : net == kCritic ? &critic_target_params_
-                                                 : &value_target_params_;
-  opt.StepSum(arena.data(), arena.grad(), grad_parts_.data(), shards,
-              target != nullptr ? target->data() : nullptr, tau, arena_->Runner());
 }
 
 void BsacLearner::UpdateCritic(const ReplayBatch& batch, uint64_t update_index,

@@ -179,11 +179,10 @@ class BsacLearner final : public OffPolicyLearner {
  private:
   struct Shard;
   void RunShards(int batch, const std::function<void(Shard&, int begin, int size)>& fn);
-  // The optimiser's step on the sum of the shards' gradients, summed in shard order into the
-  // arena's gradient (the shard buffers zeroed for the next backward), with `target` (may be
-  // null) Polyak-averaged toward the new parameters in the same pass.
-  // On several threads every thread steps its own copy (ThreadCopies) and the shards' buffers
-  // are zeroed by their next RunShards.
+  // The optimiser's step of `net` on the sum of the shards' gradients, summed in shard order
+  // into the arena's gradient, with its target (when `with_target`) Polyak-averaged toward the
+  // new parameters in the same pass (ThreadCopies::Step: with copies every thread steps its
+  // own, and the shards' buffers are zeroed by their next RunShards).
   void StepOnShards(int net, std::vector<float> Shard::*grads, int shards, bool with_target);
   // The critic step (and with kValueNetwork the value step); fills the critic part of stats.
   void UpdateCritic(const ReplayBatch& batch, uint64_t update_index, const UpdateNoise* noise,

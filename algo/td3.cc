@@ -189,23 +189,13 @@ void Td3Learner::RunShards(int batch, const std::function<void(Shard&, int, int)
   stale_grads_.clear();
 }
 
-void Td3Learner::Step(Net net, std::vector<float> Shard::*grads, int shards, bool copies) {
+void Td3Learner::Step(Net net, std::vector<float> Shard::*grads, int shards) {
   grad_parts_.resize(shards);
   for (int i = 0; i < shards; ++i) grad_parts_[i] = (shards_[i].get()->*grads).data();
-  const float tau = static_cast<float>(config_.tau);
-  if (copies) {
-    // While one thread is faster the originals step alone (the copies catch up by copying).
-    const int ran = arena_.ForEachSlot(
-        copies_.copies(),
-        [&](int copy) { copies_.Step(net, copy, grad_parts_.data(), shards, false, tau); }, true);
-    copies_.Stepped(net, ran);
+  if (copies_.Step(arena_, net, grad_parts_.data(), shards, false,
+                   static_cast<float>(config_.tau))) {
     stale_grads_.push_back(grads);
-    return;
   }
-  kernels::ParamArena& arena = net == kActor ? actor_params_ : critic_params_;
-  kernels::Adam& opt = net == kActor ? actor_opt_ : critic_opt_;
-  opt.StepSum(arena.data(), arena.grad(), grad_parts_.data(), shards, nullptr, tau,
-              arena_.Runner());
 }
 
 Td3Stats Td3Learner::Update(const ReplayBatch& batch, uint64_t update_index,
@@ -215,7 +205,6 @@ Td3Stats Td3Learner::Update(const ReplayBatch& batch, uint64_t update_index,
   const int shards = (bsz + ShardSize(bsz) - 1) / ShardSize(bsz);
   // A copy of the networks for each thread that runs a shard (one shard: the originals alone).
   copies_.Prepare(std::min(arena_.threads(), shards));
-  const bool copies = copies_.copies() > 1;
   const float gamma = static_cast<float>(config_.gamma), inv_b = 1.0f / bsz;
   const float sigma = static_cast<float>(config_.policy_noise);
   const float clip = static_cast<float>(config_.noise_clip);
@@ -277,7 +266,7 @@ Td3Stats Td3Learner::Update(const ReplayBatch& batch, uint64_t update_index,
   }
   stats.critic_loss /= bsz;
   stats.mean_q /= bsz;
-  Step(kCritic, &Shard::critic_grad, shards, copies);
+  Step(kCritic, &Shard::critic_grad, shards);
 
   // Actor and targets, every policy_delay critic updates.
   stats.actor_loss = last_.actor_loss;
@@ -302,28 +291,8 @@ Td3Stats Td3Learner::Update(const ReplayBatch& batch, uint64_t update_index,
     stats.actor_loss = 0;
     for (int i = 0; i < shards; ++i) stats.actor_loss += shards_[i]->actor_loss;
     stats.actor_loss /= bsz;
-    Step(kActor, &Shard::actor_grad, shards, copies);
-    const float tau = static_cast<float>(config_.tau);
-    if (copies) {
-      const int ran = arena_.ForEachSlot(
-          copies_.copies(),
-          [&](int copy) {
-            copies_.Polyak(kActor, copy, tau);
-            copies_.Polyak(kCritic, copy, tau);
-          },
-          true);
-      copies_.Stepped(kActor, ran);
-      copies_.Stepped(kCritic, ran);
-    } else {
-      for (auto [target, source] : {std::pair{&actor_target_params_, &actor_params_},
-                                    std::pair{&critic_target_params_, &critic_params_}}) {
-        float* t = target->data();
-        const float* p = source->data();
-        arena_.Ranges(target->size(), [&](int64_t from, int64_t to) {
-          kernels::PolyakUpdate(t + from, p + from, to - from, tau);
-        });
-      }
-    }
+    Step(kActor, &Shard::actor_grad, shards);
+    copies_.Polyak(arena_, {kActor, kCritic}, static_cast<float>(config_.tau));
   }
   ++updates_;
   return stats;

@@ -103,9 +103,10 @@ class Td3Learner final : public OffPolicyLearner {
   struct Shard;
   int ShardSize(int batch) const;
   void RunShards(int batch, const std::function<void(Shard&, int begin, int size)>& fn);
-  // With copies (ThreadCopies; several threads and shards) every thread steps its own.
+  // The step of `net` on the shards' gradients (ThreadCopies::Step: with copies every thread
+  // steps its own, and the buffers are zeroed by their next RunShards).
   enum Net { kActor, kCritic };
-  void Step(Net net, std::vector<float> Shard::*grads, int shards, bool copies);
+  void Step(Net net, std::vector<float> Shard::*grads, int shards);
 
   Td3Config config_;
   DagActor actor_;

@@ -29,9 +29,7 @@ void ThreadCopies::Prepare(int copies) {
       net.copies.assign(copies_ - 1, Copy{});
       if (copies_ > 1) CopyOriginal(net);
     }
-    return;
   }
-  Refresh();
 }
 
 void ThreadCopies::CopyOriginal(Net& net) {
@@ -84,8 +82,42 @@ const float* ThreadCopies::Target(int net, int copy) const {
                    : n.copies[copy - 1].target.data();
 }
 
-void ThreadCopies::Step(int net, int copy, float* const* parts, int num_parts, bool with_target,
-                        float tau) {
+bool ThreadCopies::Step(ShardArena& arena, int net, float* const* parts, int num_parts,
+                        bool with_target, float tau) {
+  if (copies_ == 1) {
+    Net& n = nets_[net];
+    n.opt->StepSum(n.params->data(), n.params->grad(), parts, num_parts,
+                   with_target ? n.target->data() : nullptr, tau, arena.Runner());
+    return false;
+  }
+  const int ran = arena.ForEachSlot(
+      copies_, [&](int copy) { StepCopy(net, copy, parts, num_parts, with_target, tau); }, true);
+  Stepped(net, ran);
+  return true;
+}
+
+void ThreadCopies::Polyak(ShardArena& arena, std::initializer_list<int> nets, float tau) {
+  if (copies_ == 1) {
+    for (int net : nets) {
+      float* t = nets_[net].target->data();
+      const float* p = nets_[net].params->data();
+      arena.Ranges(nets_[net].target->size(), [&](int64_t from, int64_t to) {
+        kernels::PolyakUpdate(t + from, p + from, to - from, tau);
+      });
+    }
+    return;
+  }
+  const int ran = arena.ForEachSlot(
+      copies_,
+      [&](int copy) {
+        for (int net : nets) PolyakCopy(net, copy, tau);
+      },
+      true);
+  for (int net : nets) Stepped(net, ran);
+}
+
+void ThreadCopies::StepCopy(int net, int copy, float* const* parts, int num_parts,
+                            bool with_target, float tau) {
   Net& n = nets_[net];
   if (copy == 0) {
     // The originals' gradient holds the update's sum, as on one thread (tests compare it with
@@ -99,7 +131,7 @@ void ThreadCopies::Step(int net, int copy, float* const* parts, int num_parts, b
                 with_target ? c.target.data() : nullptr, tau, {}, false);
 }
 
-void ThreadCopies::Polyak(int net, int copy, float tau) {
+void ThreadCopies::PolyakCopy(int net, int copy, float tau) {
   Net& n = nets_[net];
   if (copy == 0) {
     kernels::PolyakUpdate(n.target->data(), n.params->data(), n.target->size(), tau);

@@ -17,8 +17,10 @@
 #pragma once
 
 #include <cstdint>
+#include <initializer_list>
 #include <vector>
 
+#include "algo/shard_arena.h"
 #include "kernels/adam.h"
 #include "kernels/aligned.h"
 #include "kernels/param_arena.h"
@@ -31,7 +33,7 @@ class ThreadCopies {
   // Returns its index. The pointers must outlive this object.
   int Add(kernels::ParamArena* params, kernels::Adam* opt, kernels::ParamArena* target);
   // Before an update: keeps `copies` copies of every network (1: the originals only; a learner
-  // asks for one per thread that runs a shard), then Refresh.
+  // asks for one per thread that runs a shard).
   void Prepare(int copies);
   int copies() const { return copies_; }
   // The copy the thread in `slot` (ShardArena::Slot) reads: its own, or the originals.
@@ -39,18 +41,19 @@ class ThreadCopies {
 
   const float* Params(int net, int copy) const;
   const float* Target(int net, int copy) const;
-  // One optimiser step of copy `copy` on the sum of parts[0..num_parts) (Adam::StepSum, the
-  // parts left as they are), with the target's Polyak step toward the new parameters when
-  // `with_target`. Each copy may step on its own thread at the same time.
-  void Step(int net, int copy, float* const* parts, int num_parts, bool with_target, float tau);
-  // target = (1 - tau) target + tau params, on copy `copy` only.
-  void Polyak(int net, int copy, float tau);
-  // After a step of `net` on `ran` copies (ShardArena::ForEachSlot's count): with all of them
-  // the originals' present state is every copy's; with fewer (the originals alone, while one
-  // thread is faster) the others are copied again at the next Refresh.
-  void Stepped(int net, int ran);
-  // Copies every original that changed since its last step on every copy (values, targets,
-  // step count, learning rate) to the others.
+  // One optimiser step of `net` on the sum of parts[0..num_parts) (Adam::StepSum), with its
+  // target's Polyak step toward the new parameters when `with_target`. With copies, every
+  // thread steps its own at once (arena.ForEachSlot; while the arena's governor prefers one
+  // thread, the originals alone, the others copied again at the next Refresh) and the parts are
+  // left as they are: returns true, and the caller zeroes them before their next backward.
+  // Without, the originals step by ranges over the arena's threads and the parts come back
+  // zeroed: returns false.
+  bool Step(ShardArena& arena, int net, float* const* parts, int num_parts, bool with_target,
+            float tau);
+  // target = (1 - tau) target + tau params for each of `nets`, on every copy as in Step.
+  void Polyak(ShardArena& arena, std::initializer_list<int> nets, float tau);
+  // Before a parallel pass: copies every original that changed since its last step on every
+  // copy (values, targets, step count, learning rate) to the others.
   void Refresh();
 
  private:
@@ -70,6 +73,12 @@ class ThreadCopies {
   };
   void CopyOriginal(Net& net);
   void Record(Net& net);
+  void StepCopy(int net, int copy, float* const* parts, int num_parts, bool with_target,
+                float tau);
+  void PolyakCopy(int net, int copy, float tau);
+  // After a step of `net` on `ran` copies: with all of them the originals' state is every
+  // copy's; with fewer the others are behind.
+  void Stepped(int net, int ran);
 
   int copies_ = 1;
   std::vector<Net> nets_;

@@ -185,7 +185,7 @@ TEST(Resume, SigtermThenResumeEqualsTheUninterruptedRun) {
 
 // At batch 256 (two shards) each of the two threads steps its own copy of the networks
 // (algo/thread_copies.h); a resumed run loads the checkpoint into the learner's own arenas, and
-// the second thread's copy must follow them for the run to continue exactly.
+// the second thread's copy must be made from them for the run to continue exactly.
 TEST(Resume, TwoThreadsWithACopyEachResumeExactly) {
   const fs::path whole = Fresh("resume_copies_whole"), cut = Fresh("resume_copies_cut");
   ASSERT_EQ(RunProcess(TrainArgs(whole, 2000, 256)).exit_code, 0);
