@@ -1,5 +1,6 @@
 #include "engine/metrics.h"
 
+#include <algorithm>
 #include <cerrno>
 #include <cstring>
 
@@ -16,6 +17,20 @@ namespace bsac::engine {
 namespace {
 constexpr const char* kFixedHeader =
     "kind,step,wall_seconds,episode,return,length,eval_std,eval_min,eval_max";
+constexpr const char* kCpuColumn = "cpu_seconds";
+
+bool EndsWith(const std::string& s, const std::string& tail) {
+  return s.size() >= tail.size() && s.compare(s.size() - tail.size(), tail.size(), tail) == 0;
+}
+
+std::vector<std::string> SplitCommas(const std::string& line) {
+  std::vector<std::string> fields;
+  std::istringstream s(line);
+  std::string f;
+  while (std::getline(s, f, ',')) fields.push_back(f);
+  if (!line.empty() && line.back() == ',') fields.emplace_back();
+  return fields;
+}
 }
 
 MetricsFile::MetricsFile(const std::string& path, const std::vector<std::string>& learner_columns)
@@ -27,9 +42,14 @@ MetricsFile::MetricsFile(const std::string& path, const std::vector<std::string>
   if (fresh) {
     std::string header = kFixedHeader;
     for (const auto& c : learner_columns) header += "," + c;
-    header += ",updates_per_s,env_steps_per_s\n";
+    header += fmt::format(",updates_per_s,env_steps_per_s,{}\n", kCpuColumn);
     std::fputs(header.c_str(), file_);
     std::fflush(file_);
+  } else {
+    std::ifstream in(path);
+    std::string header;
+    std::getline(in, header);
+    cpu_column_ = EndsWith(header, std::string(",") + kCpuColumn);
   }
 }
 
@@ -44,7 +64,9 @@ void MetricsFile::Write(const MetricsRow& r) {
   for (size_t i = 0; i < columns_; ++i) {
     line += fmt::format(",{:.6g}", i < r.learner.size() ? r.learner[i] : 0.0);
   }
-  line += fmt::format(",{:.4g},{:.4g}\n", r.updates_per_second, r.env_steps_per_second);
+  line += fmt::format(",{:.4g},{:.4g}", r.updates_per_second, r.env_steps_per_second);
+  if (cpu_column_) line += fmt::format(",{:.3f}", r.cpu_seconds);
+  line += "\n";
   if (std::fputs(line.c_str(), file_) < 0 || std::fflush(file_) != 0) {
     const int error = errno;
     std::clearerr(file_);
@@ -108,19 +130,26 @@ std::vector<MetricRow> ReadMetricRows(const std::string& path) {
   if (header.rfind(kFixedHeader, 0) != 0) {
     throw std::runtime_error(path + " is not a bsac metrics.csv (unexpected header)");
   }
+  const std::vector<std::string> names = SplitCommas(header);
+  const size_t cpu_at = static_cast<size_t>(
+      std::find(names.begin(), names.end(), kCpuColumn) - names.begin());
   std::vector<MetricRow> rows;
   std::string line;
   while (std::getline(in, line)) {
-    std::istringstream s(line);
-    std::string f[5];
-    bool ok = true;
-    for (auto& x : f) ok = ok && static_cast<bool>(std::getline(s, x, ','));
-    if (!ok) continue;  // a line cut by a crash
+    const std::vector<std::string> f = SplitCommas(line);
+    if (f.size() < 5) continue;  // a line cut by a crash
     MetricRow r;
     try {
       r = {f[0], std::stod(f[1]), std::stod(f[2]), std::stod(f[3]), std::stod(f[4])};
     } catch (const std::exception&) {
       continue;
+    }
+    if (cpu_at < f.size()) {
+      try {
+        r.cpu = std::stod(f[cpu_at]);
+      } catch (const std::exception&) {
+        r.cpu = NAN;  // cut by a crash
+      }
     }
     // Several rows may share a step (episodes of several envs, an evaluation); a resumed
     // session writes again from its checkpoint's step, so a row at that step of the same kind

@@ -2,6 +2,7 @@
 // as written, so that a crash loses nothing written before it.
 #pragma once
 
+#include <cmath>
 #include <cstdint>
 #include <cstdio>
 #include <stdexcept>
@@ -27,13 +28,15 @@ struct MetricsRow {
   double eval_std = 0, eval_min = 0, eval_max = 0;
   std::vector<double> learner; // the learner's metrics of its last update, one per column
   double updates_per_second = 0, env_steps_per_second = 0;
+  double cpu_seconds = NAN;    // the process's CPU time since the run began (NaN: not counted)
 };
 
 class MetricsFile {
  public:
   // Opens `path` for appending (writing the header when the file is new or empty): the fixed
-  // columns, then `learner_columns` (algo::Learner::MetricColumns), then the two rates. Throws
-  // WriteFailure when it cannot be opened.
+  // columns, then `learner_columns` (algo::Learner::MetricColumns), then the two rates and
+  // cpu_seconds. A file whose header ends without cpu_seconds (an engine before it began the
+  // run) goes on without it. Throws WriteFailure when it cannot be opened.
   MetricsFile(const std::string& path, const std::vector<std::string>& learner_columns);
   ~MetricsFile();
   MetricsFile(const MetricsFile&) = delete;
@@ -46,6 +49,7 @@ class MetricsFile {
   std::string path_;
   std::FILE* file_ = nullptr;
   size_t columns_ = 0;
+  bool cpu_column_ = true;
 };
 
 // Drops the rows after env step `step` (those a resumed run writes again) and a torn last line,
@@ -53,15 +57,17 @@ class MetricsFile {
 // to drop untouched. Throws WriteFailure when the rewrite cannot be written.
 void TruncateMetricsAfter(const std::string& path, int64_t step);
 
-// A metrics.csv row's first five columns.
+// A metrics.csv row's first five columns, and its cpu_seconds (NaN in files without them).
 struct MetricRow {
   std::string kind;
   double step = 0, wall = 0, episode = 0, value = 0;
+  double cpu = NAN;
 };
 // The rows of a metrics file as the run's history: lines cut by a crash are skipped, and rows
 // that a resume wrote again replace the earlier ones from the same step on (files of binaries
 // before resumes truncated the file hold the old session's rows after the checkpoint's step; a
 // repeat is a row at an earlier step, or at the same step of the same kind and episode count).
+// A row without cpu_seconds (an older engine resumed the run) reads NaN there.
 // Throws std::runtime_error naming the file when it cannot be read or lacks the header.
 std::vector<MetricRow> ReadMetricRows(const std::string& path);
 

@@ -39,7 +39,7 @@ struct Run {
   RunConfig config;
   std::vector<double> eval_step, eval_return;
   std::vector<double> train_episode_step, train_return;  // in episode order
-  std::vector<double> row_step, row_wall;                 // every row: step, wall seconds
+  std::vector<double> row_step, row_wall, row_cpu;        // every row: step, wall, CPU seconds
   std::string ran_on;                                     // from sessions.toml (RanOn)
   double last_eval_step() const { return eval_step.empty() ? 0 : eval_step.back(); }
 };
@@ -49,6 +49,7 @@ void ReadRun(const fs::path& csv, Run& run) {
   for (const MetricRow& r : ReadMetricRows(csv.string())) {
     run.row_step.push_back(r.step);
     run.row_wall.push_back(r.wall);
+    run.row_cpu.push_back(r.cpu);
     if (r.kind == "eval") {
       run.eval_step.push_back(r.step);
       run.eval_return.push_back(r.value);
@@ -161,6 +162,21 @@ double WallAt(const Run& r, int64_t b) {
   double w = 0;
   for (size_t i = 0; i < r.row_step.size() && r.row_step[i] <= b; ++i) w = r.row_wall[i];
   return w;
+}
+
+// Its CPU seconds up to step b; NaN when a row up to there lacks them (engines before
+// cpu_seconds ran part of it).
+double CpuAt(const Run& r, int64_t b) {
+  double c = NAN;
+  for (size_t i = 0; i < r.row_step.size() && r.row_step[i] <= b; ++i) {
+    if (!std::isfinite(r.row_cpu[i])) return NAN;
+    c = r.row_cpu[i];
+  }
+  return c;
+}
+
+std::string Hours(double seconds) {
+  return std::isfinite(seconds) ? fmt::format("{:.2f}", seconds / 3600) : "-";
 }
 
 // The paper's metric: the mean of the last (up to) 100 training-episode returns by step b.
@@ -548,7 +564,10 @@ std::string WriteReport(const ReportOptions& o) {
         "half of 4 or more seeds, the plain mean of fewer), the **AUC** (the mean evaluation "
         "return over [0, budget]: the area under the curve divided by the budget), the paper's "
         "metric (the average of the last 100 training-episode returns, stochastic actions), "
-        "wall hours per run and env steps per second. A group shows figures at a budget only "
+        "wall hours per run, CPU hours per run (the process's CPU time, every thread: the compute "
+        "a run cost, which a paused or crowded run's wall time overstates; '-' where an engine "
+        "before it ran part of a run) and env steps per CPU second (per wall second where the CPU "
+        "time is missing, marked 'wall'). A group shows figures at a budget only "
         "when every seed reached it; otherwise it says how many did. A published figure is "
         "compared with ours of the same kind: `eval` with the score, `train` with the "
         "training-episode average, `max-eval` (the best evaluation of the mean curve, as the "
@@ -579,13 +598,14 @@ std::string WriteReport(const ReportOptions& o) {
       }
       md += "\n### " + Steps(b) + " env steps\n\n";
       md += "| group | seeds | mean | SE | 95% CI | IQM | AUC | train avg (last 100) | wall h / run "
-            "| env steps/s |";
+            "| CPU h / run | env steps/s |";
       md += ref ? fmt::format(" published ({}; {}) | ours - published |\n", ref->label,
                               ref->metric)
                 : "\n";
-      md += std::string("|---|---|---|---|---|---|---|---|---|---|") + (ref ? "---|---|\n" : "\n");
+      md += std::string("|---|---|---|---|---|---|---|---|---|---|---|") +
+            (ref ? "---|---|\n" : "\n");
       for (const Group* g : tg) {
-        std::vector<double> scores, aucs, trains, walls;
+        std::vector<double> scores, aucs, trains, walls, cpus;
         int reached = 0;
         for (const Run* r : g->runs) {
           if (r->last_eval_step() < static_cast<double>(b)) continue;
@@ -594,26 +614,33 @@ std::string WriteReport(const ReportOptions& o) {
           aucs.push_back(AreaUnderCurve(r->eval_step, r->eval_return, b));
           trains.push_back(TrainAverageAt(*r, b));
           walls.push_back(WallAt(*r, b));
+          cpus.push_back(CpuAt(*r, b));
         }
         if (reached < static_cast<int>(g->runs.size())) {
-          md += fmt::format("| {} | {} | incomplete: {} of {} seeds reached {} | | | | | | | |{}\n",
+          md += fmt::format("| {} | {} | incomplete: {} of {} seeds reached {} | | | | | | | | |{}\n",
                             g->label, g->runs.size(), reached, g->runs.size(), Steps(b),
                             ref ? " | |" : "");
           continue;
         }
         const SeedStats s = Summarize(scores);
-        double auc = 0, train = 0, wall = 0;
+        double auc = 0, train = 0, wall = 0, cpu = 0;  // cpu: NaN when a seed lacks it
         for (size_t i = 0; i < scores.size(); ++i) {
           auc += aucs[i] / scores.size();
           train += trains[i] / scores.size();
           wall += walls[i] / scores.size();
+          cpu += cpus[i] / scores.size();
         }
+        // Env steps per CPU second, or per wall second (marked) where a seed lacks its CPU time.
+        const double steps = static_cast<double>(b);
+        const std::string rate = std::isfinite(cpu)
+                                     ? fmt::format("{:.0f}", cpu > 0 ? steps / cpu : 0.0)
+                                     : fmt::format("{:.0f} wall", wall > 0 ? steps / wall : 0.0);
         // One seed has no spread: no standard error, no interval.
         const std::string se = s.n > 1 ? Num(s.se) : "-";
         const std::string ci = s.n > 1 ? fmt::format("[{}, {}]", Num(s.ci_lo), Num(s.ci_hi)) : "-";
-        md += fmt::format("| {} | {} | {} | {} | {} | {} | {} | {} | {:.2f} | {:.0f} |", g->label,
+        md += fmt::format("| {} | {} | {} | {} | {} | {} | {} | {} | {:.2f} | {} | {} |", g->label,
                           s.n, Num(s.mean), se, ci, Num(s.iqm), Num(auc), Num(train), wall / 3600,
-                          wall > 0 ? static_cast<double>(b) / wall : 0.0);
+                          Hours(cpu), rate);
         if (ref != nullptr) {
           const double ours = ref->metric == "train"      ? train
                               : ref->metric == "max-eval" ? MaxMeanEval(*g, b)
@@ -632,13 +659,27 @@ std::string WriteReport(const ReportOptions& o) {
       eval.push_back(EvalBand(*g, label));
       train.push_back(TrainBand(*g, label));
     }
+    // A picture needs points: runs stopped before their first evaluation or their first
+    // finished episode get a line saying so instead.
+    const auto any_points = [](const std::vector<Band>& bands) {
+      return std::any_of(bands.begin(), bands.end(), [](const Band& b) { return !b.x.empty(); });
+    };
     const std::string base = FileSafe(task);
-    PlotBands(eval, task + ": evaluation return (deterministic), mean +- 1 SE over seeds",
-              "environment steps", (out / (base + "-eval.png")).string());
-    PlotBands(train, task + ": average of the last 100 training-episode returns, mean +- 1 SE",
-              "training episodes", (out / (base + "-train.png")).string());
-    md += fmt::format("\n![{0} evaluation]({1}-eval.png)\n\n![{0} training]({1}-train.png)\n",
-                      task, base);
+    md += "\n";
+    if (any_points(eval)) {
+      PlotBands(eval, task + ": evaluation return (deterministic), mean +- 1 SE over seeds",
+                "environment steps", (out / (base + "-eval.png")).string());
+      md += fmt::format("![{0} evaluation]({1}-eval.png)\n\n", task, base);
+    } else {
+      md += "No evaluations recorded yet: no evaluation picture.\n\n";
+    }
+    if (any_points(train)) {
+      PlotBands(train, task + ": average of the last 100 training-episode returns, mean +- 1 SE",
+                "training episodes", (out / (base + "-train.png")).string());
+      md += fmt::format("![{0} training]({1}-train.png)\n", task, base);
+    } else {
+      md += "No training episodes recorded yet: no training picture.\n";
+    }
   }
   // Comparisons with neither group here belong to no task section: name them, so that a typo
   // in both names (or a grid of another folder) does not vanish.
@@ -654,12 +695,16 @@ std::string WriteReport(const ReportOptions& o) {
   md += "\n## Runs\n\nRan on: the CPU, kernel set / OpenBLAS core and commit of each start and "
         "resume (the run's sessions.toml); runs under other kernels are equally valid seeds, not "
         "bit-identical ones, and their wall hours are not comparable.\n\n"
-        "| run | task | last evaluation step | planned steps | wall h | ran on |\n"
-        "|---|---|---|---|---|---|\n";
+        "| run | task | last evaluation step | planned steps | wall h | CPU h | ran on |\n"
+        "|---|---|---|---|---|---|---|\n";
   for (const Run& r : runs) {
-    md += fmt::format("| {} | {} | {:.0f} | {} | {:.2f} | {} |\n", r.name, r.config.env,
+    md += fmt::format("| {} | {} | {:.0f} | {} | {:.2f} | {} | {} |\n", r.name, r.config.env,
                       r.last_eval_step(), r.config.steps,
-                      r.row_wall.empty() ? 0.0 : r.row_wall.back() / 3600, r.ran_on);
+                      r.row_wall.empty() ? 0.0 : r.row_wall.back() / 3600,
+                      Hours(r.row_step.empty()
+                                ? NAN
+                                : CpuAt(r, static_cast<int64_t>(r.row_step.back()))),
+                      r.ran_on);
   }
   const fs::path report = out / "report.md";
   std::ofstream(report) << md;

@@ -3,6 +3,7 @@
 #if defined(__GLIBC__)
 #include <malloc.h>
 #endif
+#include <time.h>
 #include <fmt/format.h>
 
 #include <chrono>
@@ -36,6 +37,14 @@ namespace fs = std::filesystem;
 
 double Now() {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+// The process's CPU time, every thread: what a run costs, which a paused (SIGSTOP) or crowded
+// run's wall time overstates.
+double CpuNow() {
+  timespec t{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
 }
 
 std::string ReadFile(const std::string& path) {
@@ -106,11 +115,12 @@ struct Trainer::State {
   int64_t episodes = 0;      // training episodes finished
   int64_t evals = 0;         // evaluations done
   double wall_offset = 0;    // seconds spent in earlier sessions of this run
+  double cpu_offset = 0;     // CPU seconds of earlier sessions (NaN: not counted by one of them)
   double last_train_return = NAN, last_eval_return = NAN;
   Trainer::Throughput throughput;  // this session's learning phase
 
   // This session: its start and the rates over the last second or so.
-  double start = 0, rate_time = 0, env_rate = 0, update_rate = 0;
+  double start = 0, cpu_start = 0, rate_time = 0, env_rate = 0, update_rate = 0;
   int64_t rate_steps = 0, rate_updates = 0;
 
   // Buffers of one iteration.
@@ -119,11 +129,13 @@ struct Trainer::State {
 
   fs::path dir() const { return config.out; }
   double wall() const { return wall_offset + Now() - start; }
+  double cpu() const { return cpu_offset + CpuNow() - cpu_start; }
   MetricsRow Row(const char* kind) const {
     MetricsRow row;
     row.kind = kind;
     row.step = step;
     row.wall_seconds = wall();
+    row.cpu_seconds = cpu();
     row.episode = episodes;
     row.learner = learner->Metrics();
     row.updates_per_second = update_rate;
@@ -238,6 +250,7 @@ int Trainer::Loop() {
   State& s = *s_;
   InstallStopSignals();
   s.start = s.rate_time = Now();
+  s.cpu_start = CpuNow();
   s.rate_steps = s.step;
   s.rate_updates = s.learner->updates();
   try {
@@ -416,6 +429,7 @@ void Trainer::Checkpoint() {
   st.updates = s.learner->updates();
   st.evals = s.evals;
   st.wall_seconds = s.wall();
+  st.cpu_seconds = s.cpu();
   st.last_train_return = s.last_train_return;
   st.last_eval_return = s.last_eval_return;
   st.metrics = s.learner->Metrics();
@@ -483,6 +497,7 @@ void Trainer::Restore(const std::string& checkpoint) {
   s.episodes = st.episodes;
   s.evals = st.evals;
   s.wall_offset = st.wall_seconds;
+  s.cpu_offset = st.cpu_seconds;
   s.last_train_return = st.last_train_return;
   s.last_eval_return = st.last_eval_return;
   s.learner->set_updates(st.updates);

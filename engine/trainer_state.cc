@@ -1,15 +1,16 @@
 #include "engine/trainer_state.h"
 
 #include <cstring>
+#include <limits>
 #include <stdexcept>
 #include <type_traits>
 
 namespace bsac::engine {
 namespace {
 
-// The fields of version 3, in file order.
+// The fields of version 3, in file order; version 4 appends cpu_seconds.
 template <typename State, typename F>
-void Fields(State& s, F&& f) {
+void FieldsV3(State& s, F&& f) {
   f(s.step);
   f(s.episodes);
   f(s.updates);
@@ -20,6 +21,12 @@ void Fields(State& s, F&& f) {
   f(s.metrics);
   f(s.obs);
   f(s.snapshots);
+}
+
+template <typename State, typename F>
+void Fields(State& s, F&& f) {
+  FieldsV3(s, f);
+  f(s.cpu_seconds);
 }
 
 class Writer {
@@ -147,6 +154,10 @@ TrainerState DecodeTrainerState(const std::string& bytes, const std::vector<std:
   TrainerState s;
   if (version == 1 || version == 2) {
     ReadLegacy(r, version, columns, s, source);
+    s.cpu_seconds = std::numeric_limits<double>::quiet_NaN();
+  } else if (version == 3) {
+    FieldsV3(s, r);
+    s.cpu_seconds = std::numeric_limits<double>::quiet_NaN();
   } else if (version == kTrainerStateVersion) {
     Fields(s, r);
   } else {

@@ -15,14 +15,18 @@ struct TrainerState {
   int64_t updates = 0;       // gradient updates done
   int64_t evals = 0;         // evaluations done
   double wall_seconds = 0;   // of every session of the run so far
+  // The process's CPU time (user + system, every thread) over every session so far; NaN when an
+  // earlier session's engine did not count it (states before version 4).
+  double cpu_seconds = 0;
   double last_train_return = 0, last_eval_return = 0;
   std::vector<double> metrics;          // the learner's, by its MetricColumns
   std::vector<float> obs;               // [E x O]
   std::vector<std::string> snapshots;   // one per env
 };
 
-// 3: the learner's metrics as one list. 1 and 2 (BSAC's statistics by name) are still read.
-inline constexpr uint32_t kTrainerStateVersion = 3;
+// 4: the CPU seconds after the snapshots. 3: the learner's metrics as one list. 1 to 3 are still
+// read (1 and 2 held BSAC's statistics by name), their CPU seconds NaN.
+inline constexpr uint32_t kTrainerStateVersion = 4;
 
 std::string EncodeTrainerState(const TrainerState& state);
 // `metric_columns`: the learner's column names, which map the statistics of versions 1 and 2.

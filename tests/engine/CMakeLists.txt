@@ -1,6 +1,7 @@
 bsac_test(cli_test cli_test.cc engine)
 bsac_test(config_test config_test.cc engine)
 bsac_test(metrics_test metrics_test.cc engine)
+bsac_test(trainer_state_test trainer_state_test.cc engine)
 bsac_test(trainer_test trainer_test.cc engine)
 bsac_test(checkpoint_test checkpoint_test.cc engine)
 bsac_test(resume_test resume_test.cc engine tomlplusplus::tomlplusplus)

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
@@ -26,6 +27,7 @@ TEST(MetricsFile, RowsAreOnDiskAsSoonAsWritten) {
   row.step = 120;
   row.value = 55.5;
   row.learner = {1.5, 0.2, 0.5, -0.25};
+  row.cpu_seconds = 1.25;
   file.Write(row);
   row.kind = "eval";
   row.step = 5000;
@@ -44,10 +46,51 @@ TEST(MetricsFile, RowsAreOnDiskAsSoonAsWritten) {
   std::getline(in, header);
   EXPECT_EQ(header,
             "kind,step,wall_seconds,episode,return,length,eval_std,eval_min,eval_max,critic_loss,"
-            "alpha,entropy_hip,entropy_knee,updates_per_s,env_steps_per_s");
+            "alpha,entropy_hip,entropy_knee,updates_per_s,env_steps_per_s,cpu_seconds");
   std::string first;
   std::getline(in, first);
-  EXPECT_EQ(first, "train,120,0.000,0,55.5,0,0,0,0,1.5,0.2,0.5,-0.25,0,0");
+  EXPECT_EQ(first, "train,120,0.000,0,55.5,0,0,0,0,1.5,0.2,0.5,-0.25,0,0,1.250");
+  const std::vector<MetricRow> rows = ReadMetricRows(path);
+  ASSERT_EQ(rows.size(), 2u);
+  EXPECT_EQ(rows[0].cpu, 1.25);
+}
+
+// A run begun by an engine before cpu_seconds keeps its columns when a newer one resumes it,
+// and a file with the column reads NaN in rows an older engine appended (a mixed run).
+TEST(MetricsFile, CpuSecondsOnlyWhereTheHeaderHasThem) {
+  const std::string old_path = ::testing::TempDir() + "/metrics_old_header.csv";
+  const std::string old_header =
+      "kind,step,wall_seconds,episode,return,length,eval_std,eval_min,eval_max,critic_loss,"
+      "updates_per_s,env_steps_per_s";
+  std::ofstream(old_path) << old_header << "\ntrain,100,1.5,1,10,50,0,0,0,0.5,2,3\n";
+  {
+    MetricsFile file(old_path, {"critic_loss"});
+    MetricsRow row;
+    row.kind = "eval";
+    row.step = 200;
+    row.cpu_seconds = 9.0;
+    file.Write(row);
+  }
+  std::ifstream in(old_path);
+  std::string line;
+  std::getline(in, line);
+  EXPECT_EQ(line, old_header);
+  std::getline(in, line);
+  std::getline(in, line);
+  EXPECT_EQ(line, "eval,200,0.000,0,0,0,0,0,0,0,0,0");
+  for (const MetricRow& r : ReadMetricRows(old_path)) EXPECT_TRUE(std::isnan(r.cpu)) << r.step;
+
+  const std::string mixed = ::testing::TempDir() + "/metrics_mixed.csv";
+  std::ofstream(mixed) << old_header << ",cpu_seconds\n"
+                       << "train,100,1.5,1,10,50,0,0,0,0.5,2,3,1.25\n"
+                       << "train,200,2.5,2,11,50,0,0,0,0.5,2,3\n"
+                       << "eval,300,3.5,2,12,50,0,0,0,0.5,2,3,nan\n";
+  const std::vector<MetricRow> rows = ReadMetricRows(mixed);
+  ASSERT_EQ(rows.size(), 3u);
+  EXPECT_EQ(rows[0].cpu, 1.25);
+  EXPECT_TRUE(std::isnan(rows[1].cpu));
+  EXPECT_TRUE(std::isnan(rows[2].cpu));
+  EXPECT_EQ(rows[2].value, 12);
 }
 
 TEST(MetricsFile, ForeignFileIsRejected) {

@@ -114,6 +114,57 @@ TEST(Compare, ManySeedsAreSampledReproducibly) {
   EXPECT_EQ(Compare(a, b).p_value, c.p_value);
 }
 
+// The compute columns: CPU hours and env steps per CPU second where every seed's metrics have
+// cpu_seconds; where one lacks them, '-' and the rate per wall second, marked.
+TEST(Report, CpuHoursWhereEveryRunCountedThem) {
+  const fs::path dir = fs::path(::testing::TempDir()) / "report_cpu";
+  fs::remove_all(dir);
+  const auto make = [&](const std::string& name, const std::string& bsn, uint64_t seed,
+                        const std::vector<std::string>& cpu) {
+    const fs::path run = dir / name;
+    fs::create_directories(run);
+    RunConfig c;
+    c.env = "Hopper-v2";
+    c.seed = seed;
+    c.steps = 10000;
+    c.out = run.string();
+    c.Set("bsn", bsn);
+    std::ofstream(run / "config.toml") << ToToml(c);
+    std::ofstream m(run / "metrics.csv");
+    m << "kind,step,wall_seconds,episode,return,length,eval_std,eval_min,eval_max,updates_per_s,"
+         "env_steps_per_s,cpu_seconds\n";
+    for (int e = 1; e <= 2; ++e) {
+      // Wall 40 s per 5000 steps: a run paused or crowded beside its CPU time.
+      m << "eval," << e * 5000 << "," << e * 40 << "," << e << ",100,1000,0,0,0,1,1";
+      m << (cpu[e - 1].empty() ? "" : "," + cpu[e - 1]) << "\n";
+    }
+  };
+  make("sac-s0", "sac", 0, {"500", "1000"});
+  make("sac-s1", "sac", 1, {"1500", "3000"});
+  make("bsac-s0", "hopper-3p", 0, {"500", "1000"});
+  make("bsac-s1", "hopper-3p", 1, {"1500", ""});  // resumed by an engine without the column
+  ReportOptions o;
+  o.dir = dir.string();
+  o.budgets = {10000};
+  std::stringstream s;
+  s << std::ifstream(WriteReport(o)).rdbuf();
+  const std::string md = s.str();
+  // SAC: CPU 1000 and 3000 s, mean 2000 s = 0.56 h, 10000 / 2000 = 5 env steps per CPU second;
+  // wall 80 s = 0.02 h either way.
+  EXPECT_NE(md.find("| 0.02 | 0.56 | 5 |"), std::string::npos) << md;
+  // BSAC: one seed's last row has no CPU time, so 10000 / 80 = 125 per wall second.
+  EXPECT_NE(md.find("| 0.02 | - | 125 wall |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| sac-s1 | Hopper-v2 | 10000 | 10000 | 0.02 | 0.83 |"), std::string::npos)
+      << md;
+  EXPECT_NE(md.find("| bsac-s1 | Hopper-v2 | 10000 | 10000 | 0.02 | - |"), std::string::npos)
+      << md;
+  // Runs with evaluations but no finished training episode: the training picture is left out.
+  EXPECT_TRUE(fs::exists(dir / "report" / "Hopper-v2-eval.png"));
+  EXPECT_FALSE(fs::exists(dir / "report" / "Hopper-v2-train.png"));
+  EXPECT_NE(md.find("No training episodes recorded yet: no training picture."), std::string::npos)
+      << md;
+}
+
 // A report of synthetic runs with known returns: two groups, one of them with a seed that did
 // not reach the last budget.
 TEST(Report, SyntheticRunsGiveTheirKnownMeans) {
@@ -166,14 +217,14 @@ TEST(Report, SyntheticRunsGiveTheirKnownMeans) {
   EXPECT_NE(md.find("| bsac | 2 | incomplete: 1 of 2 seeds reached 20k |"), std::string::npos) << md;
   EXPECT_TRUE(fs::exists(dir / "report" / "Hopper-v2-eval.png"));
   EXPECT_TRUE(fs::exists(dir / "report" / "Hopper-v2-train.png"));
-  EXPECT_NE(md.find("| sac-s0 | Hopper-v2 | 20000 | 20000 | 0.01 | Zen, avx512 / Haswell, abc1234 "
+  EXPECT_NE(md.find("| sac-s0 | Hopper-v2 | 20000 | 20000 | 0.01 | - | Zen, avx512 / Haswell, abc1234 "
                     "(from step 0); Zen, avx512 / Cooperlake, abc1234 (from step 12000) |"),
             std::string::npos)
       << md;
-  EXPECT_NE(md.find("| sac-s1 | Hopper-v2 | 20000 | 20000 | 0.01 | sessions.toml unreadable |"),
+  EXPECT_NE(md.find("| sac-s1 | Hopper-v2 | 20000 | 20000 | 0.01 | - | sessions.toml unreadable |"),
             std::string::npos)
       << md;
-  EXPECT_NE(md.find("| bsac-s0 | Hopper-v2 | 20000 | 20000 | 0.01 | not recorded |"),
+  EXPECT_NE(md.find("| bsac-s0 | Hopper-v2 | 20000 | 20000 | 0.01 | - | not recorded |"),
             std::string::npos)
       << md;
 

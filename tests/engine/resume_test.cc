@@ -19,6 +19,7 @@
 #include "engine/checkpoint.h"
 #include "engine/checkpoint_keeper.h"
 #include "engine/config.h"
+#include "engine/metrics.h"
 #include "io/h5_file.h"
 #include "kernels/isa.h"
 #include "tests/support/process.h"
@@ -139,6 +140,13 @@ std::vector<std::string> RowKinds(const fs::path& metrics) {
   std::istringstream in(Read(metrics));
   std::string line;
   while (std::getline(in, line)) out.push_back(line.substr(0, line.find(',', line.find(',') + 1)));
+  return out;
+}
+
+// Every row's cpu_seconds, in file order after the resumed rows replaced the dropped ones.
+std::vector<double> CpuColumn(const fs::path& metrics) {
+  std::vector<double> out;
+  for (const auto& row : bsac::engine::ReadMetricRows(metrics.string())) out.push_back(row.cpu);
   return out;
 }
 
@@ -307,6 +315,11 @@ TEST(Resume, DiskFullStopsCleanlyAndResumesOnceSpaceIsBack) {
   EXPECT_TRUE(SameFinalParameters(whole, full));
   // The rows between the checkpoint and the failure were dropped and written again, once.
   EXPECT_EQ(RowKinds(full / "metrics.csv"), RowKinds(whole / "metrics.csv"));
+  // The CPU seconds go on from the checkpoint's count, not from zero.
+  const std::vector<double> cpu = CpuColumn(full / "metrics.csv");
+  ASSERT_FALSE(cpu.empty());
+  EXPECT_GT(cpu.front(), 0.0);
+  for (size_t i = 1; i < cpu.size(); ++i) EXPECT_GE(cpu[i], cpu[i - 1]) << "row " << i;
 }
 
 // A run folder that cannot be written (a file system remounted read-only, lost permissions)
