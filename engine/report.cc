@@ -665,21 +665,21 @@ std::string WriteReport(const ReportOptions& o) {
       return std::any_of(bands.begin(), bands.end(), [](const Band& b) { return !b.x.empty(); });
     };
     const std::string base = FileSafe(task);
-    md += "\n";
-    if (any_points(eval)) {
-      PlotBands(eval, task + ": evaluation return (deterministic), mean +- 1 SE over seeds",
-                "environment steps", (out / (base + "-eval.png")).string());
-      md += fmt::format("![{0} evaluation]({1}-eval.png)\n\n", task, base);
-    } else {
-      md += "No evaluations recorded yet: no evaluation picture.\n\n";
-    }
-    if (any_points(train)) {
-      PlotBands(train, task + ": average of the last 100 training-episode returns, mean +- 1 SE",
-                "training episodes", (out / (base + "-train.png")).string());
-      md += fmt::format("![{0} training]({1}-train.png)\n", task, base);
-    } else {
-      md += "No training episodes recorded yet: no training picture.\n";
-    }
+    const auto picture = [&](const std::vector<Band>& bands, const std::string& title,
+                             const std::string& xlabel, const std::string& kind,
+                             const std::string& none) {
+      if (!any_points(bands)) {
+        md += "\nNo " + none + " recorded yet: no " + kind + " picture.\n";
+        return;
+      }
+      PlotBands(bands, title, xlabel, (out / (base + "-" + kind + ".png")).string());
+      md += fmt::format("\n![{} {}]({}-{}.png)\n", task, kind == "eval" ? "evaluation" : "training",
+                        base, kind);
+    };
+    picture(eval, task + ": evaluation return (deterministic), mean +- 1 SE over seeds",
+            "environment steps", "eval", "evaluations");
+    picture(train, task + ": average of the last 100 training-episode returns, mean +- 1 SE",
+            "training episodes", "train", "training episodes");
   }
   // Comparisons with neither group here belong to no task section: name them, so that a typo
   // in both names (or a grid of another folder) does not vanish.

@@ -114,6 +114,22 @@ TEST(Compare, ManySeedsAreSampledReproducibly) {
   EXPECT_EQ(Compare(a, b).p_value, c.p_value);
 }
 
+// A Hopper-v2 run folder `name` under `dir` (config.toml of `bsn`, `seed`, `steps`); returns its
+// metrics.csv, open for the test's rows.
+std::ofstream HopperRun(const fs::path& dir, const std::string& name, const std::string& bsn,
+                        uint64_t seed, int64_t steps) {
+  const fs::path run = dir / name;
+  fs::create_directories(run);
+  RunConfig c;
+  c.env = "Hopper-v2";
+  c.seed = seed;
+  c.steps = steps;
+  c.out = run.string();
+  c.Set("bsn", bsn);
+  std::ofstream(run / "config.toml") << ToToml(c);
+  return std::ofstream(run / "metrics.csv");
+}
+
 // The compute columns: CPU hours and env steps per CPU second where every seed's metrics have
 // cpu_seconds; where one lacks them, '-' and the rate per wall second, marked.
 TEST(Report, CpuHoursWhereEveryRunCountedThem) {
@@ -121,16 +137,7 @@ TEST(Report, CpuHoursWhereEveryRunCountedThem) {
   fs::remove_all(dir);
   const auto make = [&](const std::string& name, const std::string& bsn, uint64_t seed,
                         const std::vector<std::string>& cpu) {
-    const fs::path run = dir / name;
-    fs::create_directories(run);
-    RunConfig c;
-    c.env = "Hopper-v2";
-    c.seed = seed;
-    c.steps = 10000;
-    c.out = run.string();
-    c.Set("bsn", bsn);
-    std::ofstream(run / "config.toml") << ToToml(c);
-    std::ofstream m(run / "metrics.csv");
+    std::ofstream m = HopperRun(dir, name, bsn, seed, 10000);
     m << "kind,step,wall_seconds,episode,return,length,eval_std,eval_min,eval_max,updates_per_s,"
          "env_steps_per_s,cpu_seconds\n";
     for (int e = 1; e <= 2; ++e) {
@@ -161,7 +168,7 @@ TEST(Report, CpuHoursWhereEveryRunCountedThem) {
   // Runs with evaluations but no finished training episode: the training picture is left out.
   EXPECT_TRUE(fs::exists(dir / "report" / "Hopper-v2-eval.png"));
   EXPECT_FALSE(fs::exists(dir / "report" / "Hopper-v2-train.png"));
-  EXPECT_NE(md.find("No training episodes recorded yet: no training picture."), std::string::npos)
+  EXPECT_NE(md.find("No training episodes recorded yet: no train picture."), std::string::npos)
       << md;
 }
 
@@ -172,16 +179,7 @@ TEST(Report, SyntheticRunsGiveTheirKnownMeans) {
   fs::remove_all(dir);
   const auto make = [&](const std::string& name, const std::string& bsn, uint64_t seed,
                         double level, int evals) {
-    const fs::path run = dir / name;
-    fs::create_directories(run);
-    RunConfig c;
-    c.env = "Hopper-v2";
-    c.seed = seed;
-    c.steps = 20000;
-    c.out = run.string();
-    c.Set("bsn", bsn);
-    std::ofstream(run / "config.toml") << ToToml(c);
-    std::ofstream m(run / "metrics.csv");
+    std::ofstream m = HopperRun(dir, name, bsn, seed, 20000);
     m << "kind,step,wall_seconds,episode,return,length,eval_std,eval_min,eval_max\n";
     for (int e = 1; e <= evals; ++e) {
       m << "train," << e * 5000 - 10 << "," << e * 10 << "," << e << "," << level / 2 << ",100,0,0,0\n";
