@@ -33,8 +33,9 @@ std::vector<std::string> SplitCommas(const std::string& line) {
 }
 }
 
-MetricsFile::MetricsFile(const std::string& path, const std::vector<std::string>& learner_columns)
-    : path_(path), columns_(learner_columns.size()) {
+MetricsFile::MetricsFile(const std::string& path, const std::vector<std::string>& learner_columns,
+                         bool cpu_known)
+    : path_(path), columns_(learner_columns.size()), cpu_column_(cpu_known) {
   struct stat st {};
   const bool fresh = stat(path.c_str(), &st) != 0 || st.st_size == 0;
   file_ = std::fopen(path.c_str(), "a");
@@ -42,7 +43,9 @@ MetricsFile::MetricsFile(const std::string& path, const std::vector<std::string>
   if (fresh) {
     std::string header = kFixedHeader;
     for (const auto& c : learner_columns) header += "," + c;
-    header += fmt::format(",updates_per_s,env_steps_per_s,{}\n", kCpuColumn);
+    header += ",updates_per_s,env_steps_per_s";
+    if (cpu_column_) header += std::string(",") + kCpuColumn;
+    header += "\n";
     std::fputs(header.c_str(), file_);
     std::fflush(file_);
   } else {
@@ -136,8 +139,11 @@ std::vector<MetricRow> ReadMetricRows(const std::string& path) {
   std::vector<MetricRow> rows;
   std::string line;
   while (std::getline(in, line)) {
+    // The writer ends every row with a newline: a last line without one was cut (a crash, a
+    // full disk), and so is a row short of the header's cpu_seconds, the last field.
+    if (in.eof()) break;
     const std::vector<std::string> f = SplitCommas(line);
-    if (f.size() < 5) continue;  // a line cut by a crash
+    if (f.size() < 5 || (cpu_at < names.size() && f.size() <= cpu_at)) continue;
     MetricRow r;
     try {
       r = {f[0], std::stod(f[1]), std::stod(f[2]), std::stod(f[3]), std::stod(f[4])};
@@ -148,7 +154,7 @@ std::vector<MetricRow> ReadMetricRows(const std::string& path) {
       try {
         r.cpu = std::stod(f[cpu_at]);
       } catch (const std::exception&) {
-        r.cpu = NAN;  // cut by a crash
+        continue;
       }
     }
     // Several rows may share a step (episodes of several envs, an evaluation); a resumed

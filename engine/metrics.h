@@ -28,16 +28,19 @@ struct MetricsRow {
   double eval_std = 0, eval_min = 0, eval_max = 0;
   std::vector<double> learner; // the learner's metrics of its last update, one per column
   double updates_per_second = 0, env_steps_per_second = 0;
-  double cpu_seconds = NAN;    // the process's CPU time since the run began (NaN: not counted)
+  double cpu_seconds = NAN;    // the training loops' CPU time since the run began (NaN: unknown)
 };
 
 class MetricsFile {
  public:
   // Opens `path` for appending (writing the header when the file is new or empty): the fixed
-  // columns, then `learner_columns` (algo::Learner::MetricColumns), then the two rates and
-  // cpu_seconds. A file whose header ends without cpu_seconds (an engine before it began the
-  // run) goes on without it. Throws WriteFailure when it cannot be opened.
-  MetricsFile(const std::string& path, const std::vector<std::string>& learner_columns);
+  // columns, then `learner_columns` (algo::Learner::MetricColumns), then the two rates and,
+  // with `cpu_known`, cpu_seconds. A file whose header ends without cpu_seconds (an engine
+  // before it began the run) goes on without it, and so does a new file of a run whose CPU time
+  // is unknown (resumed from an older engine's checkpoint). Throws WriteFailure when it cannot
+  // be opened.
+  MetricsFile(const std::string& path, const std::vector<std::string>& learner_columns,
+              bool cpu_known = true);
   ~MetricsFile();
   MetricsFile(const MetricsFile&) = delete;
   MetricsFile& operator=(const MetricsFile&) = delete;
@@ -57,7 +60,7 @@ class MetricsFile {
 // to drop untouched. Throws WriteFailure when the rewrite cannot be written.
 void TruncateMetricsAfter(const std::string& path, int64_t step);
 
-// A metrics.csv row's first five columns, and its cpu_seconds (NaN in files without them).
+// A metrics.csv row's first five columns, and its cpu_seconds (NaN in files without the column).
 struct MetricRow {
   std::string kind;
   double step = 0, wall = 0, episode = 0, value = 0;
@@ -67,7 +70,8 @@ struct MetricRow {
 // that a resume wrote again replace the earlier ones from the same step on (files of binaries
 // before resumes truncated the file hold the old session's rows after the checkpoint's step; a
 // repeat is a row at an earlier step, or at the same step of the same kind and episode count).
-// A row without cpu_seconds (an older engine resumed the run) reads NaN there.
+// A last line without its newline, or a row short of the header's cpu_seconds, was cut by a
+// crash and is skipped; files without the column read NaN there.
 // Throws std::runtime_error naming the file when it cannot be read or lacks the header.
 std::vector<MetricRow> ReadMetricRows(const std::string& path);
 

@@ -564,10 +564,10 @@ std::string WriteReport(const ReportOptions& o) {
         "half of 4 or more seeds, the plain mean of fewer), the **AUC** (the mean evaluation "
         "return over [0, budget]: the area under the curve divided by the budget), the paper's "
         "metric (the average of the last 100 training-episode returns, stochastic actions), "
-        "wall hours per run, CPU hours per run (the process's CPU time, every thread: the compute "
-        "a run cost, which a paused or crowded run's wall time overstates; '-' where an engine "
-        "before it ran part of a run) and env steps per CPU second (per wall second where the CPU "
-        "time is missing, marked 'wall'). A group shows figures at a budget only "
+        "wall hours per run, CPU hours per run (the training loop's CPU time, every thread: the "
+        "compute a run cost, which a paused or crowded run's wall time overstates; '-' where an "
+        "engine before it ran part of a run) and env steps per CPU second (per wall second where "
+        "the CPU time is missing, marked 'wall'). A group shows figures at a budget only "
         "when every seed reached it; otherwise it says how many did. A published figure is "
         "compared with ours of the same kind: `eval` with the score, `train` with the "
         "training-episode average, `max-eval` (the best evaluation of the mean curve, as the "
@@ -598,7 +598,7 @@ std::string WriteReport(const ReportOptions& o) {
       }
       md += "\n### " + Steps(b) + " env steps\n\n";
       md += "| group | seeds | mean | SE | 95% CI | IQM | AUC | train avg (last 100) | wall h / run "
-            "| CPU h / run | env steps/s |";
+            "| CPU h / run | env steps / CPU s |";
       md += ref ? fmt::format(" published ({}; {}) | ours - published |\n", ref->label,
                               ref->metric)
                 : "\n";

@@ -194,7 +194,7 @@ void Trainer::Build() {
 void Trainer::OpenOutputs() {
   State& s = *s_;
   s.metrics = std::make_unique<MetricsFile>((s.dir() / "metrics.csv").string(),
-                                            ColumnNames(*s.learner));
+                                            ColumnNames(*s.learner), std::isfinite(s.cpu_offset));
   s.keeper = std::make_unique<CheckpointKeeper>((s.dir() / "checkpoints").string(),
                                                 s.config.keep_checkpoints);
 }

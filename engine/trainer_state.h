@@ -15,8 +15,8 @@ struct TrainerState {
   int64_t updates = 0;       // gradient updates done
   int64_t evals = 0;         // evaluations done
   double wall_seconds = 0;   // of every session of the run so far
-  // The process's CPU time (user + system, every thread) over every session so far; NaN when an
-  // earlier session's engine did not count it (states before version 4).
+  // The training loops' CPU time (user + system, every thread) of every session so far; NaN
+  // when an earlier session's engine did not count it (states before version 4).
   double cpu_seconds = 0;
   double last_train_return = 0, last_eval_return = 0;
   std::vector<double> metrics;          // the learner's, by its MetricColumns

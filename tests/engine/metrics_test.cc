@@ -55,8 +55,9 @@ TEST(MetricsFile, RowsAreOnDiskAsSoonAsWritten) {
   EXPECT_EQ(rows[0].cpu, 1.25);
 }
 
-// A run begun by an engine before cpu_seconds keeps its columns when a newer one resumes it,
-// and a file with the column reads NaN in rows an older engine appended (a mixed run).
+// A run begun by an engine before cpu_seconds keeps its columns when a newer one resumes it, and
+// so does a new file of a run whose CPU time is unknown. In a file with the column, a row short
+// of it and a last line without its newline were cut by a crash.
 TEST(MetricsFile, CpuSecondsOnlyWhereTheHeaderHasThem) {
   const std::string old_path = ::testing::TempDir() + "/metrics_old_header.csv";
   const std::string old_header =
@@ -78,19 +79,30 @@ TEST(MetricsFile, CpuSecondsOnlyWhereTheHeaderHasThem) {
   std::getline(in, line);
   std::getline(in, line);
   EXPECT_EQ(line, "eval,200,0.000,0,0,0,0,0,0,0,0,0");
-  for (const MetricRow& r : ReadMetricRows(old_path)) EXPECT_TRUE(std::isnan(r.cpu)) << r.step;
+  const std::vector<MetricRow> old_rows = ReadMetricRows(old_path);
+  ASSERT_EQ(old_rows.size(), 2u);
+  for (const MetricRow& r : old_rows) EXPECT_TRUE(std::isnan(r.cpu)) << r.step;
 
-  const std::string mixed = ::testing::TempDir() + "/metrics_mixed.csv";
-  std::ofstream(mixed) << old_header << ",cpu_seconds\n"
-                       << "train,100,1.5,1,10,50,0,0,0,0.5,2,3,1.25\n"
-                       << "train,200,2.5,2,11,50,0,0,0,0.5,2,3\n"
-                       << "eval,300,3.5,2,12,50,0,0,0,0.5,2,3,nan\n";
-  const std::vector<MetricRow> rows = ReadMetricRows(mixed);
-  ASSERT_EQ(rows.size(), 3u);
+  const std::string unknown = ::testing::TempDir() + "/metrics_cpu_unknown.csv";
+  std::filesystem::remove(unknown);
+  {
+    MetricsFile file(unknown, {"critic_loss"}, false);
+  }
+  std::ifstream unknown_in(unknown);
+  std::getline(unknown_in, line);
+  EXPECT_EQ(line, old_header);
+
+  const std::string torn = ::testing::TempDir() + "/metrics_torn.csv";
+  std::ofstream(torn) << old_header << ",cpu_seconds\n"
+                      << "train,100,1.5,1,10,50,0,0,0,0.5,2,3,1.25\n"
+                      << "train,200,2.5,2,11,50,0,0,0,0.5,2,3\n"
+                      << "eval,300,3.5,2,12,50,0,0,0,0.5,2,3,nan\n"
+                      << "train,400,4.5,3,13,50,0,0,0,0.5,2,3,51";  // 5123.456 cut short
+  const std::vector<MetricRow> rows = ReadMetricRows(torn);
+  ASSERT_EQ(rows.size(), 2u);
   EXPECT_EQ(rows[0].cpu, 1.25);
+  EXPECT_EQ(rows[1].value, 12);
   EXPECT_TRUE(std::isnan(rows[1].cpu));
-  EXPECT_TRUE(std::isnan(rows[2].cpu));
-  EXPECT_EQ(rows[2].value, 12);
 }
 
 TEST(MetricsFile, ForeignFileIsRejected) {

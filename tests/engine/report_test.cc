@@ -139,17 +139,17 @@ TEST(Report, CpuHoursWhereEveryRunCountedThem) {
                         const std::vector<std::string>& cpu) {
     std::ofstream m = HopperRun(dir, name, bsn, seed, 10000);
     m << "kind,step,wall_seconds,episode,return,length,eval_std,eval_min,eval_max,updates_per_s,"
-         "env_steps_per_s,cpu_seconds\n";
+         "env_steps_per_s" << (cpu.empty() ? "" : ",cpu_seconds") << "\n";
     for (int e = 1; e <= 2; ++e) {
       // Wall 40 s per 5000 steps: a run paused or crowded beside its CPU time.
       m << "eval," << e * 5000 << "," << e * 40 << "," << e << ",100,1000,0,0,0,1,1";
-      m << (cpu[e - 1].empty() ? "" : "," + cpu[e - 1]) << "\n";
+      m << (cpu.empty() ? "" : "," + cpu[e - 1]) << "\n";
     }
   };
   make("sac-s0", "sac", 0, {"500", "1000"});
   make("sac-s1", "sac", 1, {"1500", "3000"});
   make("bsac-s0", "hopper-3p", 0, {"500", "1000"});
-  make("bsac-s1", "hopper-3p", 1, {"1500", ""});  // resumed by an engine without the column
+  make("bsac-s1", "hopper-3p", 1, {});  // begun by an engine before the column
   ReportOptions o;
   o.dir = dir.string();
   o.budgets = {10000};
@@ -159,7 +159,7 @@ TEST(Report, CpuHoursWhereEveryRunCountedThem) {
   // SAC: CPU 1000 and 3000 s, mean 2000 s = 0.56 h, 10000 / 2000 = 5 env steps per CPU second;
   // wall 80 s = 0.02 h either way.
   EXPECT_NE(md.find("| 0.02 | 0.56 | 5 |"), std::string::npos) << md;
-  // BSAC: one seed's last row has no CPU time, so 10000 / 80 = 125 per wall second.
+  // BSAC: one seed has no CPU time, so 10000 / 80 = 125 per wall second.
   EXPECT_NE(md.find("| 0.02 | - | 125 wall |"), std::string::npos) << md;
   EXPECT_NE(md.find("| sac-s1 | Hopper-v2 | 10000 | 10000 | 0.02 | 0.83 |"), std::string::npos)
       << md;

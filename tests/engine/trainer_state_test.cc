@@ -68,9 +68,17 @@ void ExpectSameButCpu(const TrainerState& a, const TrainerState& b) {
 
 TEST(TrainerState, RoundTripsWithItsCpuSeconds) {
   const TrainerState s = Sample();
-  const TrainerState back = DecodeTrainerState(EncodeTrainerState(s), {"a", "b"}, "test");
+  const std::string bytes = EncodeTrainerState(s);
+  const TrainerState back = DecodeTrainerState(bytes, {"a", "b"}, "test");
   ExpectSameButCpu(back, s);
   EXPECT_EQ(back.cpu_seconds, 11.75);
+  // The layout of docs/checkpoint-format.md: version 3's fields under version 4, then the CPU
+  // seconds.
+  std::string want = Version3(s);
+  const uint32_t version = 4;
+  std::memcpy(want.data(), &version, sizeof version);
+  want.append(reinterpret_cast<const char*>(&s.cpu_seconds), sizeof s.cpu_seconds);
+  EXPECT_EQ(bytes, want);
 }
 
 // A checkpoint of an engine before the CPU count reads as before, its CPU seconds unknown.
