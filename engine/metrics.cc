@@ -83,6 +83,11 @@ void TruncateMetricsAfter(const std::string& path, int64_t step) {
   std::string text, line;
   bool header = true, dropped = false;
   while (std::getline(in, line)) {
+    // Every row ends with a newline: a last line without one was cut, whatever its step.
+    if (in.eof() && !header) {
+      dropped = true;
+      break;
+    }
     bool keep = header;
     if (!header) {
       // kind,step,...: a row of a later step (or a torn last line) goes.

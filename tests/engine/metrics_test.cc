@@ -168,6 +168,10 @@ TEST(TruncateMetricsAfter, DropsLaterRowsAndATornLineLeavingNoTemporary) {
   std::ofstream(path) << kept << "train,300,3,2,7,10,0,0,0,1,1\n" << "eval,30";
   TruncateMetricsAfter(path.string(), 200);
   EXPECT_EQ(ReadAll(path), kept);
+  // A torn last line goes even when its step, cut short, is not after the checkpoint's.
+  std::ofstream(path) << kept << "eval,200,2,1,6";
+  TruncateMetricsAfter(path.string(), 200);
+  EXPECT_EQ(ReadAll(path), kept);
   int files = 0;
   for (const auto& entry : std::filesystem::directory_iterator(dir)) {
     ++files;
