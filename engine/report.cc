@@ -157,22 +157,12 @@ std::string Steps(int64_t b) {
   return std::to_string(b);
 }
 
-// Seconds of wall time of a run up to step b (its last row at or before b).
-double WallAt(const Run& r, int64_t b) {
-  double w = 0;
-  for (size_t i = 0; i < r.row_step.size() && r.row_step[i] <= b; ++i) w = r.row_wall[i];
-  return w;
-}
-
-// Its CPU seconds up to step b; NaN when a row up to there lacks them (engines before
-// cpu_seconds ran part of it).
-double CpuAt(const Run& r, int64_t b) {
-  double c = NAN;
-  for (size_t i = 0; i < r.row_step.size() && r.row_step[i] <= b; ++i) {
-    if (!std::isfinite(r.row_cpu[i])) return NAN;
-    c = r.row_cpu[i];
-  }
-  return c;
+// A per-row column of a run (row_wall, row_cpu) at its last row at or before step b; `none`
+// before its first row.
+double At(const Run& r, const std::vector<double>& column, int64_t b, double none) {
+  double v = none;
+  for (size_t i = 0; i < r.row_step.size() && r.row_step[i] <= b; ++i) v = column[i];
+  return v;
 }
 
 std::string Hours(double seconds) {
@@ -613,8 +603,8 @@ std::string WriteReport(const ReportOptions& o) {
           scores.push_back(ScoreAt(r->eval_step, r->eval_return, b));
           aucs.push_back(AreaUnderCurve(r->eval_step, r->eval_return, b));
           trains.push_back(TrainAverageAt(*r, b));
-          walls.push_back(WallAt(*r, b));
-          cpus.push_back(CpuAt(*r, b));
+          walls.push_back(At(*r, r->row_wall, b, 0.0));
+          cpus.push_back(At(*r, r->row_cpu, b, NAN));  // NaN in files without cpu_seconds
         }
         if (reached < static_cast<int>(g->runs.size())) {
           md += fmt::format("| {} | {} | incomplete: {} of {} seeds reached {} | | | | | | | | |{}\n",
@@ -665,21 +655,21 @@ std::string WriteReport(const ReportOptions& o) {
       return std::any_of(bands.begin(), bands.end(), [](const Band& b) { return !b.x.empty(); });
     };
     const std::string base = FileSafe(task);
+    // `kind` names the file (<task>-<kind>.png), `name` the picture, `none` what it lacks.
     const auto picture = [&](const std::vector<Band>& bands, const std::string& title,
                              const std::string& xlabel, const std::string& kind,
-                             const std::string& none) {
+                             const std::string& name, const std::string& none) {
       if (!any_points(bands)) {
-        md += "\nNo " + none + " recorded yet: no " + kind + " picture.\n";
+        md += "\nNo " + none + " recorded yet: no " + name + " picture.\n";
         return;
       }
       PlotBands(bands, title, xlabel, (out / (base + "-" + kind + ".png")).string());
-      md += fmt::format("\n![{} {}]({}-{}.png)\n", task, kind == "eval" ? "evaluation" : "training",
-                        base, kind);
+      md += fmt::format("\n![{} {}]({}-{}.png)\n", task, name, base, kind);
     };
     picture(eval, task + ": evaluation return (deterministic), mean +- 1 SE over seeds",
-            "environment steps", "eval", "evaluations");
+            "environment steps", "eval", "evaluation", "evaluations");
     picture(train, task + ": average of the last 100 training-episode returns, mean +- 1 SE",
-            "training episodes", "train", "training episodes");
+            "training episodes", "train", "training", "training episodes");
   }
   // Comparisons with neither group here belong to no task section: name them, so that a typo
   // in both names (or a grid of another folder) does not vanish.
@@ -701,9 +691,7 @@ std::string WriteReport(const ReportOptions& o) {
     md += fmt::format("| {} | {} | {:.0f} | {} | {:.2f} | {} | {} |\n", r.name, r.config.env,
                       r.last_eval_step(), r.config.steps,
                       r.row_wall.empty() ? 0.0 : r.row_wall.back() / 3600,
-                      Hours(r.row_step.empty()
-                                ? NAN
-                                : CpuAt(r, static_cast<int64_t>(r.row_step.back()))),
+                      Hours(r.row_cpu.empty() ? NAN : r.row_cpu.back()),
                       r.ran_on);
   }
   const fs::path report = out / "report.md";

@@ -168,7 +168,7 @@ TEST(Report, CpuHoursWhereEveryRunCountedThem) {
   // Runs with evaluations but no finished training episode: the training picture is left out.
   EXPECT_TRUE(fs::exists(dir / "report" / "Hopper-v2-eval.png"));
   EXPECT_FALSE(fs::exists(dir / "report" / "Hopper-v2-train.png"));
-  EXPECT_NE(md.find("No training episodes recorded yet: no train picture."), std::string::npos)
+  EXPECT_NE(md.find("No training episodes recorded yet: no training picture."), std::string::npos)
       << md;
 }
 
