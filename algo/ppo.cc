@@ -112,6 +112,12 @@ Algorithm PpoAlgorithm() {
     c.total_steps = ctx.total_steps;
     return std::make_unique<PpoLearner>(ctx.obs_size, ctx.action_scale, c, ctx.num_envs);
   };
+  a.budget_bound = [](const Settings& s) {
+    return SettingsOf<PpoConfig>(s).anneal_lr
+               ? std::string("with anneal_lr the learning rate falls to 0 over the run's planned "
+                             "steps, so another budget changes every update already made")
+               : std::string();
+  };
   return a;
 }
 

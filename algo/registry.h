@@ -24,6 +24,10 @@ struct Algorithm {
   // anything; throws std::invalid_argument with what to change.
   std::function<void(const Settings&, const LearnerContext&)> check;
   std::function<std::unique_ptr<Learner>(const Settings&, const LearnerContext&)> create;
+  // Why a run with these settings depends on its planned env steps (a learning-rate schedule
+  // over the whole run), so that it cannot be given another budget once begun; "" or null when
+  // a longer or shorter budget leaves every step before it as it was.
+  std::function<std::string(const Settings&)> budget_bound;
 };
 
 // Every registered algorithm, the built-in ones first.

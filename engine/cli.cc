@@ -180,6 +180,11 @@ int RunCli(int argc, const char* const* argv, const vecenv::MujocoVersion& mujoc
   int resume_threads = 0;
   resume->add_option("run", resume_dir, "run folder")->required();
   resume->add_option("--threads", resume_threads, "threads (default: as the run was started)");
+  int64_t resume_steps = 0;
+  resume->add_option("--steps", resume_steps,
+                     "env steps in total from now on (default: as planned); more extends a "
+                     "finished run, which then equals a run trained that long")
+      ->check(CLI::PositiveNumber);
 
   CLI::App* sweep = app.add_subcommand(
       "sweep", "Run a grid of training runs (settings x axes x variants), N at a time; the same "
@@ -287,7 +292,7 @@ int RunCli(int argc, const char* const* argv, const vecenv::MujocoVersion& mujoc
       Trainer trainer(train_flags.Resolve(), stdout);
       return trainer.Run();
     }
-    if (*resume) return Trainer::Resume(resume_dir, stdout, resume_threads);
+    if (*resume) return Trainer::Resume(resume_dir, stdout, resume_threads, resume_steps);
     if (*report) {
       out << "bsac: wrote " << WriteReport(report_options) << "\n";
       return 0;

@@ -106,26 +106,13 @@ void TruncateMetricsAfter(const std::string& path, int64_t step) {
   }
   in.close();
   if (!dropped) return;
-  // As the checkpoints: a temporary of this process (a resume removes a dead writer's with
-  // io::RemoveStaleTemporaries),
-  // synced before the rename and the folder after it, so that a power loss leaves either the
-  // old file or the new one, never an empty one.
-  const std::string tmp = io::TemporaryPath(path);
+  // As the checkpoints (a resume removes a dead writer's temporary): a power loss leaves either
+  // the old file or the new one, never an empty one.
   const std::string what = path + ": cannot rewrite it without the rows after step " +
                            std::to_string(step);
-  {
-    std::ofstream out(tmp, std::ios::trunc);
-    out << text;
-    out.flush();
-    if (!out) {
-      std::remove(tmp.c_str());
-      throw WriteFailure(what);
-    }
-  }
   try {
-    io::CommitRename(tmp, path);
+    io::AtomicWriteText(path, text);
   } catch (const std::exception& e) {
-    std::remove(tmp.c_str());
     throw WriteFailure(what + " (" + e.what() + ")");
   }
 }

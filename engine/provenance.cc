@@ -40,7 +40,7 @@ toml::date_time UtcNow() {
 }  // namespace
 
 std::string RecordSession(const fs::path& dir, const std::string& action, int64_t from_step,
-                          int threads) {
+                          int64_t steps, int threads) {
   const fs::path path = dir / "sessions.toml";
   const std::string kernels = kernels::IsaName(kernels::ActiveIsa());
   const std::string blas_core = kernels::BlasCoreName();
@@ -76,12 +76,14 @@ std::string RecordSession(const fs::path& dir, const std::string& action, int64_
   std::ostringstream text;
   if (!existed) {
     text << "# Every start and resume of this run: the program and machine that ran it from\n"
-            "# from_step on (written by bsac train and bsac resume; docs/sweep.md).\n";
+            "# from_step on, towards its planned steps (written by bsac train and bsac resume;\n"
+            "# docs/sweep.md).\n";
   }
   text << "\n[[session]]\n"
        << "started = " << UtcNow() << "\n"
        << "action = " << quoted(action) << "\n"
        << "from_step = " << from_step << "\n"
+       << "steps = " << steps << "\n"
        << "engine = " << quoted(kEngineVersion) << "\n"
        << "commit = " << quoted(GitCommit()) << "\n"
        << "build = " << quoted(fmt::format("{} build, {}", kBuildType, kCompiler)) << "\n"

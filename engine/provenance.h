@@ -11,12 +11,12 @@
 
 namespace bsac::engine {
 
-// Appends this process's session (action "train" or "resume", from `from_step`, `threads`
-// threads) to dir/sessions.toml. Returns a note for the log when the kernels or OpenBLAS core
+// Appends this process's session (action "train" or "resume", from `from_step` to the run's
+// planned `steps`, `threads` threads) to dir/sessions.toml. Returns a note for the log when the kernels or OpenBLAS core
 // differ from the run's first session, or when the existing file cannot be read (it is left as
 // it is, and appended to); empty otherwise. Throws std::runtime_error when it cannot write.
 std::string RecordSession(const std::filesystem::path& dir, const std::string& action,
-                          int64_t from_step, int threads);
+                          int64_t from_step, int64_t steps, int threads);
 
 // /proc/cpuinfo's first "model name" ("unknown CPU" without one).
 std::string CpuModel();

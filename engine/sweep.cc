@@ -27,6 +27,7 @@
 #include <stdexcept>
 #include <thread>
 
+#include "algo/registry.h"
 #include "engine/checkpoint.h"
 #include "engine/checkpoint_keeper.h"
 #include "engine/grid_tables.h"
@@ -459,8 +460,11 @@ std::string LastLines(const fs::path& log, size_t count) {
 }
 
 // "" when the run folder's config.toml (if any) holds the grid's settings for the run (where it
-// lives and its thread count aside), else the first key that differs.
-std::string SettingsDiffer(const fs::path& folder, const RunConfig& want) {
+// lives and its thread count aside), else the first key that differs. A grid may plan more steps
+// than the folder's run (which `bsac resume --steps` then extends) unless the algorithm's
+// settings are tied to the budget. *planned: the folder's planned steps, -1 without a config.
+std::string SettingsDiffer(const fs::path& folder, const RunConfig& want, int64_t* planned) {
+  *planned = -1;
   const fs::path file = folder / "config.toml";
   if (!fs::exists(file)) return "";
   RunConfig have;
@@ -470,9 +474,19 @@ std::string SettingsDiffer(const fs::path& folder, const RunConfig& want) {
     return e.what();
   }
   if (have.algo != want.algo) return "algo is " + have.algo + ", the grid says " + want.algo;
+  *planned = have.steps;
+  if (have.steps < want.steps) {
+    const algo::Algorithm& a = algo::FindAlgorithm(want.algo);
+    const std::string bound = a.budget_bound ? a.budget_bound(want.learner()) : "";
+    if (!bound.empty()) {
+      return fmt::format("steps is {}, the grid says {}, and {} cannot be extended: {}",
+                         have.steps, want.steps, want.algo, bound);
+    }
+  }
   for (const auto& e : EngineSettingsTable().entries()) {
     const std::string& k = e.desc.key;
     if (k == "out" || k == "threads" || k == "verbosity") continue;
+    if (k == "steps" && have.steps < want.steps) continue;  // extended (checked above)
     if (have.Get(k) != want.Get(k)) {
       return k + " is " + algo::FormatSetting(have.Get(k)) + ", the grid says " +
              algo::FormatSetting(want.Get(k));
@@ -642,10 +656,13 @@ int RunSweepRanked(const SweepOptions& o, std::ostream& out, std::ostream& err, 
       const RunFiles f = FilesOf(o.out, *r);
       const State s = StateOf(f, *r, &step);
       std::string what = Name(s);
-      if (s == State::kInterrupted || s == State::kRunning) {
+      int64_t planned = -1;
+      const std::string differs = SettingsDiffer(f.folder, r->config, &planned);
+      if (s == State::kInterrupted && planned < r->config.steps && step >= planned) {
+        what = fmt::format("done at step {}; the grid extends it to {}", step, r->config.steps);
+      } else if (s == State::kInterrupted || s == State::kRunning) {
         what += fmt::format(" at step {} of {}", std::max<int64_t>(step, 0), r->config.steps);
       }
-      const std::string differs = SettingsDiffer(f.folder, r->config);
       if (!differs.empty()) what = "its folder holds other settings: " + differs;
       if (s == State::kFailed) {
         std::string first = LastLines(f.failed, 1);
@@ -674,7 +691,8 @@ int RunSweepRanked(const SweepOptions& o, std::ostream& out, std::ostream& err, 
       int64_t step = -1;
       const RunFiles f = FilesOf(o.out, *r);
       const State s = StateOf(f, *r, &step);
-      const std::string differs = SettingsDiffer(f.folder, r->config);
+      int64_t planned = -1;
+      const std::string differs = SettingsDiffer(f.folder, r->config, &planned);
       if (!differs.empty()) {
         ++failed;
         err << who << r->name << ": its folder " << f.folder.string()
@@ -729,8 +747,9 @@ int RunSweepRanked(const SweepOptions& o, std::ostream& out, std::ostream& err, 
       std::vector<std::string> args;
       const int64_t step = CheckpointStep(f.folder);
       if (step >= 0) {
+        // The grid's steps: more than the folder's planned ones extend the run.
         args = {program, "resume", f.folder.string(), "--threads",
-                std::to_string(r.config.threads)};
+                std::to_string(r.config.threads), "--steps", std::to_string(r.config.steps)};
       } else {
         // Nothing to continue: a folder without a checkpoint starts afresh.
         fs::remove_all(f.folder);

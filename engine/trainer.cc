@@ -203,7 +203,7 @@ void Trainer::NoteSession(const std::string& action) {
   State& s = *s_;
   std::string note;
   try {
-    note = RecordSession(s.dir(), action, s.step, s.config.ResolvedThreads());
+    note = RecordSession(s.dir(), action, s.step, s.config.steps, s.config.ResolvedThreads());
   } catch (const std::exception& e) {
     note = fmt::format("bsac: the session is not recorded: {}", e.what());  // training goes on
   }
@@ -507,7 +507,8 @@ void Trainer::Restore(const std::string& checkpoint) {
   for (int e = 0; e < c.envs; ++e) s.pool->env(e).Restore(st.snapshots[e]);
 }
 
-int Trainer::Resume(const std::string& run_dir, std::FILE* log, int threads_override) {
+int Trainer::Resume(const std::string& run_dir, std::FILE* log, int threads_override,
+                    int64_t steps) {
   const fs::path dir(run_dir);
   const fs::path config_path = dir / "config.toml";
   if (!fs::exists(config_path)) {
@@ -534,6 +535,26 @@ int Trainer::Resume(const std::string& run_dir, std::FILE* log, int threads_over
   if (!latest) {
     throw std::runtime_error("run " + run_dir + ": none of its " + std::to_string(all.size()) +
                              " checkpoints can be read");
+  }
+
+  const int64_t planned = config.steps;
+  if (steps > 0) config.steps = steps;
+  if (config.steps < latest_info.step) {
+    throw std::invalid_argument(fmt::format(
+        "run {} is at step {} (its latest checkpoint), past the {} steps asked for; give at "
+        "least {}", run_dir, latest_info.step, config.steps, latest_info.step));
+  }
+  {
+    // The budget the checkpoint was made under (config.toml may have been edited since).
+    RunConfig made;
+    ApplyToml(latest_info.config_toml, *latest, made);
+    const algo::Algorithm& a = algo::FindAlgorithm(config.algo);
+    const std::string bound = a.budget_bound ? a.budget_bound(config.learner()) : "";
+    if (made.steps != config.steps && !bound.empty()) {
+      throw std::invalid_argument(fmt::format(
+          "run {} was made for {} steps and cannot continue to {}: {}. Train a new run with "
+          "--steps {}", run_dir, made.steps, config.steps, bound, config.steps));
+    }
   }
 
   Trainer t(config, log, latest_info.bsn_toml);
@@ -570,6 +591,18 @@ int Trainer::Resume(const std::string& run_dir, std::FILE* log, int threads_over
     // A writer killed while rewriting metrics.csv leaves its temporary in the run folder (the
     // checkpoints folder's are removed by the CheckpointKeeper).
     io::RemoveStaleTemporaries(dir.string());
+    if (config.steps != planned) {
+      // The new budget is the run's from now on: a later plain `bsac resume`, the sweep and the
+      // report read it there.
+      RunConfig kept;
+      ApplyToml(ReadFile(config_path.string()), config_path.string(), kept);
+      kept.steps = config.steps;
+      try {
+        io::AtomicWriteText(config_path.string(), ToToml(kept));
+      } catch (const std::exception& e) {
+        throw WriteFailure(e.what());
+      }
+    }
     TruncateMetricsAfter((dir / "metrics.csv").string(), s.step);
     t.OpenOutputs();
   } catch (const WriteFailure& e) {
@@ -577,7 +610,8 @@ int Trainer::Resume(const std::string& run_dir, std::FILE* log, int threads_over
   }
   t.NoteSession("resume");
   s.progress->Message(fmt::format(
-      "bsac: resuming {} from {} at step {} of {}{}", run_dir, *latest, s.step, config.steps,
+      "bsac: resuming {} from {} at step {} of {}{}{}", run_dir, *latest, s.step, config.steps,
+      config.steps != planned ? fmt::format(" (planned {} until now)", planned) : "",
       replay == nullptr ? " (the checkpoint holds the learner's whole state: the run continues "
                           "exactly)"
       : exact ? " (with its replay dump: the run continues exactly)"

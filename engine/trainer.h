@@ -41,8 +41,12 @@ class Trainer {
 
   // A new run into config.out (which must not hold a run already).
   int Run();
-  // Continues the run in `run_dir` from its latest checkpoint to its planned steps.
-  static int Resume(const std::string& run_dir, std::FILE* log, int threads_override = 0);
+  // Continues the run in `run_dir` from its latest checkpoint to its planned steps, or to
+  // `steps` (> 0) env steps, which become its planned steps in config.toml: a finished run is
+  // extended, and every step before the old budget stays as it was (an algorithm whose settings
+  // tie it to its budget, PPO's annealed learning rate, is refused).
+  static int Resume(const std::string& run_dir, std::FILE* log, int threads_override = 0,
+                    int64_t steps = 0);
 
   const RunConfig& config() const;
   // Steps and updates of this session's learning phase (after the random steps) and the wall

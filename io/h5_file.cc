@@ -10,6 +10,7 @@
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
+#include <fstream>
 #include <mutex>
 
 namespace bsac::io {
@@ -821,6 +822,20 @@ void AtomicWrite(const std::string& path, const std::function<void(H5File&)>& wr
     std::remove(tmp.c_str());
     throw;
   }
+}
+
+void AtomicWriteText(const std::string& path, const std::string& text) {
+  const std::string tmp = TemporaryPath(path);
+  {
+    std::ofstream out(tmp, std::ios::trunc | std::ios::binary);
+    out << text;
+    out.flush();
+    if (!out) {
+      std::remove(tmp.c_str());
+      throw H5Error("cannot write " + tmp);
+    }
+  }
+  CommitRename(tmp, path);  // removes the temporary when the rename fails
 }
 
 int RemoveStaleTemporaries(const std::string& folder) {

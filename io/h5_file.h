@@ -145,6 +145,9 @@ void AtomicWrite(const std::string& path, const std::function<void(H5File&)>& wr
 std::string TemporaryPath(const std::string& path);
 // Renames `from` over `to` and fsyncs the folder; throws H5Error on failure.
 void CommitRename(const std::string& from, const std::string& to);
+// Writes `text` as the whole of `path` the same way (a text file: a run's config.toml, its
+// metrics.csv); throws H5Error on failure, leaving the previous file untouched.
+void AtomicWriteText(const std::string& path, const std::string& text);
 // Removes ".<name>.tmp-<pid>" files of dead writers in `folder`; returns how many.
 int RemoveStaleTemporaries(const std::string& folder);
 

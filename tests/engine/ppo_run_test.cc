@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 
 #include "engine/checkpoint.h"
 #include "engine/policy.h"
@@ -21,6 +22,7 @@ namespace fs = std::filesystem;
 using bsac::testing::BsacBinary;
 using bsac::testing::FreshDir;
 using bsac::testing::NumberDatasets;
+using bsac::testing::ReadText;
 using bsac::testing::RunProcess;
 
 std::vector<std::string> Args(const fs::path& out, const std::string& steps) {
@@ -50,6 +52,24 @@ TEST(PpoRun, TrainsEvaluatesAndResumesExactly) {
   fs::remove(cut / "checkpoints" / "checkpoint-3000.h5");
   const auto resumed = RunProcess({BsacBinary(), "resume", cut.string()});
   ASSERT_EQ(resumed.exit_code, 0) << resumed.err;
+  EXPECT_EQ(NumberDatasets((cut / "checkpoints" / "checkpoint-3000.h5").string()),
+            NumberDatasets(last));
+
+  // Its learning rate was annealed over 3000 steps: another budget is refused (by flag or by an
+  // edited config.toml) before any file changes.
+  const std::string config = ReadText(cut / "config.toml");
+  const auto longer = RunProcess({BsacBinary(), "resume", cut.string(), "--steps", "4000"});
+  EXPECT_EQ(longer.exit_code, 2);
+  EXPECT_NE(longer.err.find("cannot continue to 4000: with anneal_lr"), std::string::npos)
+      << longer.err;
+  std::string edited = config;
+  edited.replace(edited.find("steps = 3000"), 12, "steps = 6000");
+  std::ofstream(cut / "config.toml") << edited;
+  const auto edited_run = RunProcess({BsacBinary(), "resume", cut.string()});
+  EXPECT_EQ(edited_run.exit_code, 2);
+  EXPECT_NE(edited_run.err.find("made for 3000 steps and cannot continue to 6000"),
+            std::string::npos) << edited_run.err;
+  std::ofstream(cut / "config.toml") << config;
   EXPECT_EQ(NumberDatasets((cut / "checkpoints" / "checkpoint-3000.h5").string()),
             NumberDatasets(last));
 

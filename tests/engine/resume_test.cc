@@ -22,6 +22,7 @@
 #include "engine/metrics.h"
 #include "io/h5_file.h"
 #include "kernels/isa.h"
+#include "tests/support/files.h"
 #include "tests/support/process.h"
 
 #include <toml++/toml.h>
@@ -33,6 +34,7 @@ namespace {
 
 namespace fs = std::filesystem;
 using bsac::testing::BsacBinary;
+using bsac::testing::ReadText;
 using bsac::testing::RunProcess;
 
 std::vector<std::string> TrainArgs(const fs::path& out, int steps, int batch = 64) {
@@ -46,13 +48,6 @@ fs::path Fresh(const std::string& name) {
   const fs::path dir = fs::path(::testing::TempDir()) / name;
   fs::remove_all(dir);
   return dir;
-}
-
-std::string Read(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
 }
 
 // Every parameter of a run's latest checkpoint, loaded into a learner.
@@ -88,7 +83,7 @@ std::vector<float> FinalParameters(const fs::path& run) {
 
 // Raises a finished run's planned steps in its config.toml, so that `bsac resume` has work.
 void PlanSteps(const fs::path& run, int from, int to) {
-  std::string config = Read(run / "config.toml");
+  std::string config = ReadText(run / "config.toml");
   const std::string old = "steps = " + std::to_string(from);
   ASSERT_NE(config.find(old), std::string::npos) << config;
   config.replace(config.find(old), old.size(), "steps = " + std::to_string(to));
@@ -137,7 +132,7 @@ pid_t Spawn(const std::vector<std::string>& argv, const fs::path& log) {
 // "kind,step" of every line of a metrics.csv: equal for two runs when each row was written once.
 std::vector<std::string> RowKinds(const fs::path& metrics) {
   std::vector<std::string> out;
-  std::istringstream in(Read(metrics));
+  std::istringstream in(ReadText(metrics));
   std::string line;
   while (std::getline(in, line)) out.push_back(line.substr(0, line.find(',', line.find(',') + 1)));
   return out;
@@ -169,15 +164,15 @@ TEST(Resume, SigtermThenResumeEqualsTheUninterruptedRun) {
   const pid_t pid = Spawn(TrainArgs(cut, 3000), log);
   // Wait until it is learning past its first checkpoint (its log lines say which step it is
   // at), then stop it between two checkpoints.
-  for (int i = 0; i < 1200 && LastLoggedStep(Read(log)) < 1300; ++i) {
+  for (int i = 0; i < 1200 && LastLoggedStep(ReadText(log)) < 1300; ++i) {
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
   }
   kill(pid, SIGTERM);
   int status = 0;
   waitpid(pid, &status, 0);
-  ASSERT_TRUE(WIFEXITED(status)) << Read(log);
-  EXPECT_EQ(WEXITSTATUS(status), 0) << Read(log);
-  const std::string text = Read(log);
+  ASSERT_TRUE(WIFEXITED(status)) << ReadText(log);
+  EXPECT_EQ(WEXITSTATUS(status), 0) << ReadText(log);
+  const std::string text = ReadText(log);
   EXPECT_NE(text.find("bsac resume " + cut.string()), std::string::npos) << text;
   const auto latest = CheckpointKeeper::Latest((cut / "checkpoints").string());
   ASSERT_TRUE(latest.has_value());
@@ -203,6 +198,38 @@ TEST(Resume, TwoThreadsWithACopyEachResumeExactly) {
   ASSERT_EQ(r.exit_code, 0) << r.err << r.out;
   EXPECT_NE(r.out.find("continues exactly"), std::string::npos) << r.out;
   EXPECT_TRUE(SameFinalParameters(whole, cut));
+}
+
+// `bsac resume --steps N` gives a finished run a larger budget: it becomes the run's plan in
+// config.toml and sessions.toml, and the run ends as one trained for N steps from the start
+// (parameters bit for bit, every metrics row once). A budget below the latest checkpoint is
+// refused and changes nothing.
+TEST(Resume, StepsExtendAFinishedRunIntoTheLongerRun) {
+  const fs::path whole = Fresh("resume_extend_whole"), run = Fresh("resume_extend");
+  ASSERT_EQ(RunProcess(TrainArgs(whole, 2000)).exit_code, 0);
+  ASSERT_EQ(RunProcess(TrainArgs(run, 1000)).exit_code, 0);
+  const auto r = RunProcess({BsacBinary(), "resume", run.string(), "--steps", "2000"});
+  ASSERT_EQ(r.exit_code, 0) << r.err << r.out;
+  EXPECT_NE(r.out.find("at step 1000 of 2000 (planned 1000 until now)"), std::string::npos)
+      << r.out;
+  EXPECT_NE(r.out.find("continues exactly"), std::string::npos) << r.out;
+  EXPECT_TRUE(SameFinalParameters(whole, run));
+  EXPECT_EQ(RowKinds(run / "metrics.csv"), RowKinds(whole / "metrics.csv"));
+  RunConfig planned;
+  ApplyToml(ReadText(run / "config.toml"), "config.toml", planned);
+  EXPECT_EQ(planned.steps, 2000);
+  EXPECT_EQ(planned.threads, 2);  // only the budget changed
+  const toml::table sessions = toml::parse_file((run / "sessions.toml").string());
+  const toml::array* all = sessions["session"].as_array();
+  ASSERT_TRUE(all != nullptr && all->size() == 2u);
+  EXPECT_EQ((*all->get(1)->as_table())["steps"].value_or(int64_t{0}), 2000);
+
+  const std::string config = ReadText(run / "config.toml");
+  const auto shorter = RunProcess({BsacBinary(), "resume", run.string(), "--steps", "1500"});
+  EXPECT_EQ(shorter.exit_code, 2) << shorter.out;
+  EXPECT_NE(shorter.err.find("is at step 2000"), std::string::npos) << shorter.err;
+  EXPECT_EQ(ReadText(run / "config.toml"), config);
+  EXPECT_TRUE(SameFinalParameters(whole, run));
 }
 
 // A run killed (SIGKILL, power loss) after writing the replay dump of step 2000 but before its
@@ -272,7 +299,7 @@ TEST(Resume, SurvivesSigkillAtAnyMoment) {
       waitpid(pid, &status, 0);
     }
     if (WIFEXITED(status)) {
-      ASSERT_EQ(WEXITSTATUS(status), 0) << Read(log);
+      ASSERT_EQ(WEXITSTATUS(status), 0) << ReadText(log);
       finished = true;
       break;
     }
@@ -281,7 +308,7 @@ TEST(Resume, SurvivesSigkillAtAnyMoment) {
       EXPECT_NO_THROW(FinalParameters(run)) << *latest << " does not load after kill " << kills;
     }
   }
-  ASSERT_TRUE(finished) << Read(log);
+  ASSERT_TRUE(finished) << ReadText(log);
   EXPECT_GE(kills, 1) << "the run finished before the first kill; the test proves nothing";
   EXPECT_TRUE(SameFinalParameters(whole, run)) << kills << " kills";
   for (const auto& e : fs::directory_iterator(run / "checkpoints")) {
@@ -356,7 +383,7 @@ TEST(Resume, ReadOnlyRunFolderStopsBeforeTouchingTheMetrics) {
   ASSERT_NO_FATAL_FAILURE(PlanSteps(run, 2000, 3000));
   // A row from after the checkpoint, as a killed session leaves it.
   std::ofstream(run / "metrics.csv", std::ios::app) << "train,2500,1,1,1,1,0,0,0\n";
-  const std::string metrics = Read(run / "metrics.csv");
+  const std::string metrics = ReadText(run / "metrics.csv");
 
   fs::permissions(run, kReadOnly);
   const auto r = RunProcess(ResumeHonouringPermissions(run));
@@ -366,11 +393,11 @@ TEST(Resume, ReadOnlyRunFolderStopsBeforeTouchingTheMetrics) {
             std::string::npos)
       << r.out;
   EXPECT_NE(r.out.find("checkpoint-2000.h5, is intact"), std::string::npos) << r.out;
-  EXPECT_EQ(Read(run / "metrics.csv"), metrics);
+  EXPECT_EQ(ReadText(run / "metrics.csv"), metrics);
 
   const auto resumed = RunProcess({BsacBinary(), "resume", run.string()});
   ASSERT_EQ(resumed.exit_code, 0) << resumed.err << resumed.out;
-  EXPECT_EQ(Read(run / "metrics.csv").find("train,2500,1,1,1,1"), std::string::npos);
+  EXPECT_EQ(ReadText(run / "metrics.csv").find("train,2500,1,1,1,1"), std::string::npos);
   EXPECT_TRUE(SameFinalParameters(whole, run));
 }
 
@@ -443,6 +470,7 @@ TEST(Resume, SessionsFileRecordsEveryStartAndResume) {
   const toml::table& b = *sessions->get(1)->as_table();
   EXPECT_EQ(a["action"].value_or(std::string()), "train");
   EXPECT_EQ(a["from_step"].value_or(int64_t{-1}), 0);
+  EXPECT_EQ(a["steps"].value_or(int64_t{-1}), 1000);
   EXPECT_EQ(a["commit"].value_or(std::string()), commit);
   EXPECT_EQ(a["kernels"].value_or(std::string()), current);
   EXPECT_EQ(a["openblas_coretype"].value_or(std::string("?")), "");
@@ -451,6 +479,7 @@ TEST(Resume, SessionsFileRecordsEveryStartAndResume) {
   EXPECT_TRUE(a["started"].is_date_time());
   EXPECT_EQ(b["action"].value_or(std::string()), "resume");
   EXPECT_EQ(b["from_step"].value_or(int64_t{-1}), 1000);
+  EXPECT_EQ(b["steps"].value_or(int64_t{-1}), 1500);  // as the edited config.toml plans
   EXPECT_EQ(b["kernels"].value_or(std::string()), other.empty() ? current : other);
   EXPECT_EQ(b["blas_core"].value_or(std::string()), "Prescott");
   EXPECT_EQ(b["openblas_coretype"].value_or(std::string()), "Prescott");
@@ -468,7 +497,7 @@ TEST(Resume, SessionsFileRecordsEveryStartAndResume) {
   const auto third = RunProcess({BsacBinary(), "resume", run.string()});
   ASSERT_EQ(third.exit_code, 0) << third.err << third.out;
   EXPECT_NE((third.out + third.err).find("cannot read"), std::string::npos) << third.out << third.err;
-  const std::string after = Read(run / "sessions.toml");
+  const std::string after = ReadText(run / "sessions.toml");
   EXPECT_EQ(after.rfind(damaged, 0), 0u) << after;
   EXPECT_NE(after.find("from_step = 1500", damaged.size()), std::string::npos) << after;
 }

@@ -17,6 +17,7 @@
 #include <thread>
 
 #include "engine/checkpoint_keeper.h"
+#include "engine/config.h"
 #include "io/h5_file.h"
 #include "tests/support/files.h"
 #include "tests/support/process.h"
@@ -126,6 +127,47 @@ TEST(Sweep, InterruptedAndContinuedEqualsEachRunAlone) {
     ASSERT_FALSE(a.empty());
     EXPECT_EQ(a, b) << name;
   }
+}
+
+// A grid whose steps grow past its finished runs extends them (`bsac resume --steps`): each then
+// equals the run trained to the new budget from the start. An algorithm tied to its budget
+// (PPO's annealed learning rate) is named as one that cannot grow.
+TEST(Sweep, ARaisedBudgetExtendsFinishedRuns) {
+  const std::string settings = "eval_every = 500\neval_episodes = 1\nrandom_steps = 300\n"
+                               "hidden = 32\nbatch = 64\nbsn = \"sac\"\nenv = \"Hopper-v2\"\n"
+                               "[axes]\nseed = [0]\n";
+  const fs::path shorter = WriteGrid("sweep_extend_1000.toml", "steps = 1000\n" + settings);
+  const fs::path longer = WriteGrid("sweep_extend_2000.toml", "steps = 2000\n" + settings);
+  const fs::path out = FreshDir("sweep_extend"), fresh = FreshDir("sweep_extend_fresh");
+  const auto first = RunProcess({BsacBinary(), "sweep", shorter.string(), "--out", out.string()});
+  ASSERT_EQ(first.exit_code, 0) << first.out << first.err;
+  const auto listed =
+      RunProcess({BsacBinary(), "sweep", longer.string(), "--out", out.string(), "--list"});
+  EXPECT_NE(listed.out.find("done at step 1000; the grid extends it to 2000"), std::string::npos)
+      << listed.out;
+  const auto grown = RunProcess({BsacBinary(), "sweep", longer.string(), "--out", out.string()});
+  ASSERT_EQ(grown.exit_code, 0) << grown.out << grown.err;
+  EXPECT_NE(grown.out.find("1 of 1 runs done"), std::string::npos) << grown.out;
+  ASSERT_EQ(RunProcess({BsacBinary(), "sweep", longer.string(), "--out", fresh.string()}).exit_code,
+            0);
+  const auto a = FloatDatasets((out / "seed=0" / "checkpoints" / "checkpoint-2000.h5").string());
+  const auto b = FloatDatasets((fresh / "seed=0" / "checkpoints" / "checkpoint-2000.h5").string());
+  ASSERT_FALSE(a.empty());
+  EXPECT_EQ(a, b);
+
+  const fs::path ppo = WriteGrid("sweep_extend_ppo.toml",
+                                 "algo = \"ppo\"\nsteps = 4096\n[axes]\nseed = [0]\n");
+  const fs::path ppo_out = FreshDir("sweep_extend_ppo");
+  fs::create_directories(ppo_out / "seed=0");
+  RunConfig made("ppo");
+  made.steps = 2048;
+  std::ofstream(ppo_out / "seed=0" / "config.toml") << ToToml(made);
+  const auto refused =
+      RunProcess({BsacBinary(), "sweep", ppo.string(), "--out", ppo_out.string(), "--list"});
+  EXPECT_NE(refused.out.find("steps is 2048, the grid says 4096, and ppo cannot be extended: with "
+                             "anneal_lr"),
+            std::string::npos)
+      << refused.out;
 }
 
 // A stop that reaches runs still starting (before they handle signals: the default action ends
