@@ -215,6 +215,10 @@ int RunCli(int argc, const char* const* argv, const vecenv::MujocoVersion& mujoc
   report->add_option("--budgets", report_options.budgets,
                      "env-step budgets of the tables (default: 100k, 300k, 1M, 3M and the runs' "
                      "planned steps)");
+  report->add_option("--episodes", report_options.episodes,
+                     "training episodes at which to tabulate the training-episode average (the "
+                     "paper's axis), besides those of the grid's published figures")
+      ->check(CLI::PositiveNumber);
 
   CLI::App* plot = app.add_subcommand("plot", "Draw the learning curves of runs on one picture");
   std::vector<std::string> plot_runs;

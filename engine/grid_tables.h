@@ -1,4 +1,5 @@
-// The tables of a grid file that `bsac sweep` and `bsac report` both read: [[comparison]].
+// The tables of a grid file that `bsac sweep` and `bsac report` both read: [[reference]] and
+// [[comparison]].
 #pragma once
 
 #include <string>
@@ -15,5 +16,10 @@ namespace bsac::engine {
 // by `where`, to `errors` and is left out. Whether the names are groups is the caller's check.
 std::vector<GridComparison> ReadComparisons(const toml::table& grid, const std::string& where,
                                             std::vector<std::string>& errors);
+// The [[reference]] tables, in file order, malformed ones reported the same way: each needs env,
+// return and one of steps or episodes (integers > 0), and may have label and metric (eval,
+// train or max-eval; train, the default, and the only one at an episode).
+std::vector<GridReference> ReadReferences(const toml::table& grid, const std::string& where,
+                                          std::vector<std::string>& errors);
 
 }  // namespace bsac::engine

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <map>
 #include <numeric>
 #include <random>
@@ -120,13 +121,6 @@ struct Group {
   std::vector<const Run*> runs;
 };
 
-// A published figure and which of our figures it is compared with (GridReference::metric).
-struct Reference {
-  std::string env, label, metric = "eval";
-  int64_t steps = 0;
-  double value = 0;
-};
-
 // The best mean over seeds of the evaluations at steps <= b that every seed has: the TD3
 // paper's "max average return".
 double MaxMeanEval(const Group& g, int64_t b) {
@@ -169,17 +163,21 @@ std::string Hours(double seconds) {
   return std::isfinite(seconds) ? fmt::format("{:.2f}", seconds / 3600) : "-";
 }
 
-// The paper's metric: the mean of the last (up to) 100 training-episode returns by step b.
-double TrainAverageAt(const Run& r, int64_t b) {
-  std::vector<double> v;
-  for (size_t i = 0; i < r.train_return.size() && r.train_episode_step[i] <= b; ++i) {
-    v.push_back(r.train_return[i]);
-  }
-  if (v.empty()) return NAN;
-  const size_t from = v.size() > 100 ? v.size() - 100 : 0;
+// The paper's metric at training episode e (from 1): the mean return of episodes e - 99 to e
+// (of all of them before the 100th); NaN when the run has not finished e episodes.
+double TrainAverageAtEpisode(const Run& r, size_t e) {
+  if (e == 0 || e > r.train_return.size()) return NAN;
+  const size_t from = e > 100 ? e - 100 : 0;
   double s = 0;
-  for (size_t i = from; i < v.size(); ++i) s += v[i];
-  return s / static_cast<double>(v.size() - from);
+  for (size_t i = from; i < e; ++i) s += r.train_return[i];
+  return s / static_cast<double>(e - from);
+}
+
+// The same at env step b: over the episodes finished by then.
+double TrainAverageAt(const Run& r, int64_t b) {
+  size_t e = 0;
+  while (e < r.train_return.size() && r.train_episode_step[e] <= b) ++e;
+  return TrainAverageAtEpisode(r, e);
 }
 
 // Mean and +- one standard error at each x every run has (a 95% interval of 2 or 3 seeds is
@@ -239,12 +237,25 @@ std::string FileSafe(const std::string& s) {
   return out;
 }
 
-// Each seed's score and AUC at budget b; false unless every seed reached b.
+// Each seed's value of a group at one budget, and its AUC where the axis has one (else none);
+// false unless every seed reached the budget.
+using SeedValues = std::function<bool(const Group&, std::vector<double>*, std::vector<double>*)>;
+
+// Each seed's score and AUC at env step b.
 bool ScoresAt(const Group& g, int64_t b, std::vector<double>* scores, std::vector<double>* aucs) {
   for (const Run* r : g.runs) {
     if (r->last_eval_step() < static_cast<double>(b)) return false;
     scores->push_back(ScoreAt(r->eval_step, r->eval_return, b));
     aucs->push_back(AreaUnderCurve(r->eval_step, r->eval_return, b));
+  }
+  return true;
+}
+
+// Each seed's training-episode average at episode e (no AUC).
+bool TrainAveragesAt(const Group& g, size_t e, std::vector<double>* values, std::vector<double>*) {
+  for (const Run* r : g.runs) {
+    if (r->train_return.size() < e) return false;
+    values->push_back(TrainAverageAtEpisode(*r, e));
   }
   return true;
 }
@@ -260,10 +271,12 @@ std::string PValue(double p) {
   return p >= 0.01 || p == 0 ? fmt::format("{:.2f}", p) : fmt::format("{:.1e}", p);
 }
 
-// The grid's comparisons whose groups are runs of `task`, at budget b (empty when none).
+// The grid's comparisons whose groups are runs of `task`, at one budget (`budget` names it for
+// the seeds short of it) of the values `what` (empty when none).
 std::string ComparisonTable(const std::vector<GridComparison>& specs,
                             const std::vector<Group>& groups, const std::string& task,
-                            int64_t b) {
+                            const std::string& budget, const SeedValues& values,
+                            const std::string& what) {
   std::string rows;
   for (const GridComparison& spec : specs) {
     const Group* side[2] = {nullptr, nullptr};
@@ -289,9 +302,9 @@ std::string ComparisonTable(const std::vector<GridComparison>& specs,
     }
     std::vector<double> score[2], auc[2];
     for (int i = 0; i < 2 && why.empty(); ++i) {
-      if (!ScoresAt(*side[i], b, &score[i], &auc[i])) {
+      if (!values(*side[i], &score[i], &auc[i])) {
         why += fmt::format("{}{} has seeds short of {}", why.empty() ? "" : "; ",
-                           i == 0 ? spec.a : spec.b, Steps(b));
+                           i == 0 ? spec.a : spec.b, budget);
       }
     }
     if (!why.empty()) {
@@ -299,20 +312,74 @@ std::string ComparisonTable(const std::vector<GridComparison>& specs,
       continue;
     }
     const Comparison c = Compare(score[0], score[1]);
-    const double auc_diff = Summarize(auc[0]).mean - Summarize(auc[1]).mean;
+    const std::string auc_diff =
+        auc[0].empty() ? "-"
+                       : fmt::format("{:+.0f}", Summarize(auc[0]).mean - Summarize(auc[1]).mean);
     const std::string ci = std::isnan(c.ci_lo) ? "-" : fmt::format("[{:+.0f}, {:+.0f}]", c.ci_lo, c.ci_hi);
-    rows += fmt::format("| {} | {} ({}) against {} ({}) | {:+.0f} | {} | {} | {} ({}{}) | {:+.0f} |\n",
+    rows += fmt::format("| {} | {} ({}) against {} ({}) | {:+.0f} | {} | {} | {} ({}{}) | {} |\n",
                         Cell(spec.label), Num(Summarize(score[0]).mean), score[0].size(),
                         Num(Summarize(score[1]).mean), score[1].size(), c.diff, ci,
                         fmt::format("{:.2f}", c.prob_a_better), PValue(c.p_value), c.splits,
                         c.exact ? " splits" : " draws", auc_diff);
   }
   if (rows.empty()) return rows;
-  return "\nComparisons (score a - b with its 95% Welch interval; P(a > b) over seed pairs; the "
-         "two-sided permutation p of the difference; the same difference of AUC):\n\n"
+  return "\nComparisons (" + what + " a - b with its 95% Welch interval; P(a > b) over seed pairs; "
+         "the two-sided permutation p of the difference; the same difference of AUC):\n\n"
          "| comparison | a (seeds) against b (seeds) | a - b | 95% CI | P(a > b) | permutation p | "
          "AUC a - b |\n|---|---|---|---|---|---|---|\n" +
          rows;
+}
+
+// The tables of `task` at training episodes: the `episodes` asked for and those of the task's
+// published figures given at an episode, each shown when some group has every seed there.
+std::string EpisodeTables(const std::string& task, const std::vector<const Group*>& tg,
+                          const std::vector<Group>& groups, const std::vector<GridReference>& refs,
+                          const std::vector<GridComparison>& comparisons,
+                          const std::vector<int64_t>& episodes) {
+  std::set<int64_t> budgets(episodes.begin(), episodes.end());
+  for (const auto& r : refs) {
+    if (r.env == task && r.episodes > 0) budgets.insert(r.episodes);
+  }
+  std::string md;
+  for (const int64_t e64 : budgets) {
+    const size_t e = static_cast<size_t>(e64);
+    std::string rows;
+    bool any = false;
+    for (const Group* g : tg) {
+      std::vector<double> values, steps;
+      if (!TrainAveragesAt(*g, e, &values, nullptr)) {
+        size_t reached = 0;
+        for (const Run* r : g->runs) reached += r->train_return.size() >= e;
+        rows += fmt::format("| {} | {} | incomplete: {} of {} seeds reached episode {} | | | | |\n",
+                            g->label, g->runs.size(), reached, g->runs.size(), e);
+        continue;
+      }
+      any = true;
+      for (const Run* r : g->runs) steps.push_back(r->train_episode_step[e - 1]);
+      const SeedStats s = Summarize(values);
+      rows += fmt::format("| {} | {} | {} | {} | {} | {} | {} |\n", g->label, s.n, Num(s.mean),
+                          s.n > 1 ? Num(s.se) : "-",
+                          s.n > 1 ? fmt::format("[{}, {}]", Num(s.ci_lo), Num(s.ci_hi)) : "-",
+                          Num(s.iqm), Num(Summarize(steps).mean));
+    }
+    if (!any) continue;
+    for (const auto& r : refs) {
+      if (r.env == task && r.episodes == e64) {
+        rows += fmt::format("| published: {} | | {} | | | | |\n", Cell(r.label), Num(r.value));
+      }
+    }
+    md += fmt::format("\n### Training episode {} (the paper's axis)\n\n", e);
+    md += "| group | seeds | train avg (episodes " + std::to_string(e > 100 ? e - 99 : 1) + "-" +
+          std::to_string(e) + ") | SE | 95% CI | IQM | env steps |\n|---|---|---|---|---|---|---|\n" +
+          rows;
+    md += ComparisonTable(
+        comparisons, groups, task, fmt::format("episode {}", e),
+        [e](const Group& g, std::vector<double>* v, std::vector<double>* a) {
+          return TrainAveragesAt(g, e, v, a);
+        },
+        "training-episode average");
+  }
+  return md;
 }
 
 }  // namespace
@@ -439,6 +506,10 @@ std::string ReportCommand(const ReportOptions& o) {
     cmd += " --budgets";
     for (int64_t b : o.budgets) cmd += fmt::format(" {}", b);
   }
+  if (!o.episodes.empty()) {
+    cmd += " --episodes";
+    for (int64_t e : o.episodes) cmd += fmt::format(" {}", e);
+  }
   return cmd;
 }
 
@@ -492,7 +563,7 @@ std::string WriteReport(const ReportOptions& o) {
     throw std::runtime_error(o.dir + " holds no run folders (folders with config.toml and "
                              "metrics.csv)");
   }
-  std::vector<Reference> refs;
+  std::vector<GridReference> refs;
   std::vector<GridComparison> comparisons;
   const fs::path grid_path = o.grid.empty() ? dir / "grid.toml" : fs::path(o.grid);
   if (!o.grid.empty() && !fs::exists(grid_path)) {
@@ -508,16 +579,8 @@ std::string WriteReport(const ReportOptions& o) {
     }
     std::vector<std::string> errors;
     comparisons = ReadComparisons(grid, grid_path.string() + ": ", errors);
+    refs = ReadReferences(grid, grid_path.string() + ": ", errors);
     if (!errors.empty()) throw std::runtime_error(errors.front());
-    if (const toml::array* list = grid["reference"].as_array()) {
-      for (const auto& node : *list) {
-        const toml::table* t = node.as_table();
-        if (t == nullptr) continue;
-        refs.push_back({(*t)["env"].value_or(std::string()), (*t)["label"].value_or(std::string()),
-                        (*t)["metric"].value_or(std::string("eval")),
-                        (*t)["steps"].value_or(int64_t{0}), (*t)["return"].value_or(0.0)});
-      }
-    }
   }
 
   // Groups: runs whose settings differ only in the seed.
@@ -566,7 +629,10 @@ std::string WriteReport(const ReportOptions& o) {
         "difference of their mean scores with its 95% Welch interval, the probability that a "
         "seed of the first beats a seed of the second, and the two-sided permutation p-value of "
         "the difference (exact over every relabelling of the seeds; with 5 seeds a side the "
-        "smallest is 2/252 = 0.008, with 3 a side 0.10). The pictures show the mean and one "
+        "smallest is 2/252 = 0.008, with 3 a side 0.10). At a **training episode** E (the "
+        "paper's axis: `--episodes`, and published figures given at an episode), a seed's figure "
+        "is the average of its training-episode returns E-99 to E, and 'env steps' is the mean "
+        "over seeds of the steps their first E episodes took. The pictures show the mean and one "
         "standard error on either side.\n";
   for (const auto& task : tasks) {
     md += "\n## " + task + "\n";
@@ -582,7 +648,7 @@ std::string WriteReport(const ReportOptions& o) {
         any = any || all;
       }
       if (!any) continue;
-      const Reference* ref = nullptr;
+      const GridReference* ref = nullptr;
       for (const auto& r : refs) {
         if (r.env == task && r.steps == b) ref = &r;
       }
@@ -640,8 +706,14 @@ std::string WriteReport(const ReportOptions& o) {
           md += "\n";
         }
       }
-      md += ComparisonTable(comparisons, groups, task, b);
+      md += ComparisonTable(
+          comparisons, groups, task, Steps(b),
+          [b](const Group& g, std::vector<double>* v, std::vector<double>* a) {
+            return ScoresAt(g, b, v, a);
+          },
+          "score");
     }
+    md += EpisodeTables(task, tg, groups, refs, comparisons, o.episodes);
     // Pictures.
     std::vector<Band> eval, train;
     for (const Group* g : tg) {

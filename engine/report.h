@@ -65,6 +65,9 @@ struct ReportOptions {
   std::string dir;                  // folder of run folders (a sweep's --out)
   std::string out;                  // report folder (default: DIR/report)
   std::vector<int64_t> budgets;     // empty: 100k, 300k, 1M, 3M and every run's last step
+  // Training-episode budgets (the paper's axis), besides those of published figures given at an
+  // episode.
+  std::vector<int64_t> episodes;
   // The file of [[reference]] and [[comparison]] tables (a grid file); empty: DIR/grid.toml if
   // there is one.
   std::string grid;

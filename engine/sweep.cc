@@ -194,31 +194,7 @@ Grid ReadGrid(const std::string& path, const std::string& out) {
   if (variants.empty()) variants.push_back({"", {}, {}});
 
   Grid grid;
-  if (const toml::array* refs = doc["reference"].as_array()) {
-    for (const auto& r : *refs) {
-      const toml::table* t = r.as_table();
-      GridReference ref;
-      // as_integer: toml++'s value<int64_t> converts a float out of range with undefined
-      // behaviour.
-      if (t == nullptr || !(*t)["env"].value<std::string>() || (*t)["steps"].as_integer() == nullptr ||
-          !(*t)["return"].value<double>()) {
-        errors.push_back(where + "each [[reference]] needs env (string), steps (integer) and "
-                                 "return (number), and may have label and metric");
-        continue;
-      }
-      ref.env = *(*t)["env"].value<std::string>();
-      ref.steps = (*t)["steps"].as_integer()->get();
-      ref.value = *(*t)["return"].value<double>();
-      ref.label = (*t)["label"].value_or(std::string("published"));
-      ref.metric = (*t)["metric"].value_or(std::string("eval"));
-      if (ref.metric != "eval" && ref.metric != "train" && ref.metric != "max-eval") {
-        errors.push_back(where + "[[reference]] metric '" + ref.metric +
-                         "' is unknown (known: eval, train, max-eval)");
-        continue;
-      }
-      grid.references.push_back(ref);
-    }
-  }
+  grid.references = ReadReferences(doc, where, errors);
 
   // The product: seed slowest, then variants in file order, then the other axes.
   const Axis* seed_axis = nullptr;
@@ -356,7 +332,8 @@ Grid ReadGrid(const std::string& path, const std::string& out) {
   for (const auto& ref : grid.references) {
     resolved += "\n[[reference]]\nenv = " + algo::FormatSetting(ref.env) + "\nlabel = " +
                 algo::FormatSetting(ref.label) + "\nmetric = " + algo::FormatSetting(ref.metric) +
-                "\nsteps = " + std::to_string(ref.steps) +
+                (ref.episodes > 0 ? "\nepisodes = " + std::to_string(ref.episodes)
+                                  : "\nsteps = " + std::to_string(ref.steps)) +
                 "\nreturn = " + algo::FormatSetting(ref.value) + "\n";
   }
   for (const auto& c : grid.comparisons) {

@@ -25,13 +25,14 @@ struct GridRun {
   RunConfig config;       // resolved, out = DIR/name, validated against the task
 };
 
-// A published figure the report sets beside the runs: for `env` at `steps`.
-// A published figure: `metric` says which of ours it is: "eval" (the score, mean of the last 5
-// deterministic evaluations), "train" (the average of the last 100 training episodes) or
-// "max-eval" (the best evaluation of the mean curve over seeds).
+// A published figure the report sets beside the runs: for `env` at `steps` env steps, or at
+// training episode `episodes` (the other 0). `metric` says which of ours it is: "eval" (the
+// score, mean of the last 5 deterministic evaluations), "train" (the average of the last 100
+// training episodes; the only metric at an episode) or "max-eval" (the best evaluation of the
+// mean curve over seeds).
 struct GridReference {
   std::string env, label, metric = "eval";
-  int64_t steps = 0;
+  int64_t steps = 0, episodes = 0;
   double value = 0;
 };
 

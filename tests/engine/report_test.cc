@@ -9,6 +9,7 @@
 #include <stdexcept>
 #include <utility>
 #include <sstream>
+#include <tuple>
 
 #include "engine/config.h"
 #include "engine/plot.h"
@@ -336,6 +337,72 @@ return = 1000
   EXPECT_NE(md.find("| 150 | +50 (200) |"), std::string::npos) << md;
   // 20k: the mean curve peaks at e = 4: (400 + 1200) / 2 = 800.
   EXPECT_NE(md.find("| 1000 | -200 (800) |"), std::string::npos) << md;
+}
+
+// On the paper's axis: at training episode E each seed's figure is the mean return of its
+// episodes E-99 to E, with the env steps they took; published figures given at an episode join
+// that table, and the grid's comparisons are made of the same per-seed figures. Episode i of a
+// run returns level + i at step i * 10 (seed 0) or i * 20 (seed 1).
+TEST(Report, TrainingEpisodeTablesOnThePapersAxis) {
+  const fs::path dir = fs::path(::testing::TempDir()) / "report_episodes";
+  fs::remove_all(dir);
+  for (const auto& [group, alpha, level0] : {std::tuple<std::string, double, double>{"x", 1.0, 0.5},
+                                             {"y", 0.2, 1000.5}}) {
+    for (uint64_t seed : {0, 1}) {
+      const fs::path run = dir / (group + "_seed=" + std::to_string(seed));
+      fs::create_directories(run);
+      RunConfig c;
+      c.env = "Hopper-v2";
+      c.seed = seed;
+      c.out = run.string();
+      c.Set("bsn", std::string("sac"));
+      c.Set("initial_alpha", alpha);
+      std::ofstream(run / "config.toml") << ToToml(c);
+      std::ofstream m(run / "metrics.csv");
+      m << "kind,step,wall_seconds,episode,return,length,eval_std,eval_min,eval_max\n";
+      for (int i = 1; i <= 150; ++i) {
+        m << "train," << i * 10 * (seed + 1) << ",0," << i << "," << level0 + 100 * seed + i
+          << ",10,0,0,0\n";
+      }
+    }
+  }
+  std::ofstream(dir / "grid.toml") << R"([[reference]]
+env = "Hopper-v2"
+episodes = 120
+label = "P"
+return = 500
+
+[[reference]]
+env = "Hopper-v2"
+episodes = 200
+label = "beyond every run"
+return = 1
+
+[[comparison]]
+a = "y"
+b = "x"
+)";
+  ReportOptions o;
+  o.dir = dir.string();
+  o.episodes = {50};
+  std::ifstream in(WriteReport(o));
+  std::stringstream s;
+  s << in.rdbuf();
+  const std::string md = s.str();
+  EXPECT_NE(md.find("Made by `bsac report " + dir.string() + " --episodes 50`"), std::string::npos)
+      << md;
+  // Episode 50: the mean of returns 1..50 is level + 25.5: x 26 and 126, y 1026 and 1126.
+  EXPECT_NE(md.find("| group | seeds | train avg (episodes 1-50) |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| x | 2 | 76 | 50 | [-559, 711] | 76 | 750 |"), std::string::npos) << md;
+  // Episode 120: returns 21..120, level + 70.5; steps 1200 and 2400.
+  EXPECT_NE(md.find("| group | seeds | train avg (episodes 21-120) |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| x | 2 | 121 | 50 | [-514, 756] | 121 | 1800 |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| y | 2 | 1121 | 50 | [486, 1756] | 1121 | 1800 |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| published: P | | 500 | | | | |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| y against x | 1121 (2) against 121 (2) | +1000 |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| -"), std::string::npos) << md;  // no AUC on the episode axis
+  EXPECT_EQ(md.find("Training episode 200"), std::string::npos) << md;  // no run got there
+  EXPECT_EQ(md.find("beyond every run"), std::string::npos) << md;
 }
 
 // `bsac plot` averages only seeds: runs of other settings under one label are two series,

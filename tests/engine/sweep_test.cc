@@ -298,6 +298,16 @@ env = "Walker2d-v2"
 steps = 1000
 metric = "best"
 return = 10
+[[reference]]
+env = "Walker2d-v2"
+steps = 1000
+episodes = 100
+return = 10
+[[reference]]
+env = "Walker2d-v2"
+episodes = 100
+metric = "eval"
+return = 10
 [[comparison]]
 a = "env=Walker2d-v2_bsn=hopper-3p"
 )");
@@ -312,6 +322,13 @@ a = "env=Walker2d-v2_bsn=hopper-3p"
             std::string::npos)
       << r.err;
   EXPECT_NE(r.err.find("[[comparison]] 1 needs a = \"GROUP\" and b = \"GROUP\""), std::string::npos)
+      << r.err;
+  EXPECT_NE(r.err.find("[[reference]] 2 needs env (string), return (number) and one of steps or "
+                       "episodes"),
+            std::string::npos)
+      << r.err;
+  EXPECT_NE(r.err.find("[[reference]] 3: at an episode count the metric is train"),
+            std::string::npos)
       << r.err;
   EXPECT_FALSE(fs::exists(out));
 }
