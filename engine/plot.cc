@@ -147,11 +147,18 @@ void PlotBands(const std::vector<Band>& bands, const std::string& title, const s
       out << band.x[i] << ',' << band.mean[i] << ',' << band.lo[i] << ',' << band.hi[i] << '\n';
     }
     const char* color = kColors[b % 8];
+    const std::string sep = plots.empty() ? "" : ", \\\n     ";
+    if (band.points) {
+      plots += fmt::format("{}{} using 1:2 with linespoints dt 2 pt 7 ps 1.2 lw 1.5 lc rgb '{}' "
+                           "title {} noenhanced",
+                           sep, Quote(data.string()), color, Quote(band.label));
+      continue;
+    }
     plots += fmt::format("{}{} using 1:3:4 with filledcurves fs transparent solid 0.2 noborder lc "
                          "rgb '{}' notitle, {} using 1:2 with lines lw 2 lc rgb '{}' title {} "
                          "noenhanced",
-                         plots.empty() ? "" : ", \\\n     ", Quote(data.string()), color,
-                         Quote(data.string()), color, Quote(band.label));
+                         sep, Quote(data.string()), color, Quote(data.string()), color,
+                         Quote(band.label));
   }
   std::string script = Header(title, png, xlabel);
   script += bands.empty() ? "set label 1 'no data' at graph 0.4, graph 0.5\nplot [0:1][0:1] NaN notitle\n"

@@ -20,10 +20,12 @@ void PlotRun(const std::string& run_dir, const std::string& title, const std::st
 void PlotSeriesPng(const std::vector<PlotSeries>& series, const std::string& title,
                    const std::string& png);
 
-// A curve with a band around it (mean and an interval), for `bsac report`.
+// A curve with a band around it (mean and an interval), for `bsac report`; or, with `points`,
+// published figures at a few x (mean only), drawn as marks joined by a dashed line.
 struct Band {
   std::string label;
   std::vector<double> x, mean, lo, hi;
+  bool points = false;
 };
 // Several bands on one picture; writes `png`.
 void PlotBands(const std::vector<Band>& bands, const std::string& title, const std::string& xlabel,

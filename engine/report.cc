@@ -721,10 +721,32 @@ std::string WriteReport(const ReportOptions& o) {
       eval.push_back(EvalBand(*g, label));
       train.push_back(TrainBand(*g, label));
     }
+    // Published figures at training episodes, one mark per figure, a line per label.
+    const size_t ours = train.size();
+    std::vector<const GridReference*> at_episodes;
+    for (const auto& r : refs) {
+      if (r.env == task && r.episodes > 0) at_episodes.push_back(&r);
+    }
+    std::stable_sort(at_episodes.begin(), at_episodes.end(),
+                     [](const auto* a, const auto* b) { return a->episodes < b->episodes; });
+    for (const GridReference* ref : at_episodes) {
+      const GridReference& r = *ref;
+      auto it = std::find_if(train.begin() + ours, train.end(),
+                             [&](const Band& b) { return b.label == r.label; });
+      if (it == train.end()) {
+        train.push_back({r.label, {}, {}, {}, {}, true});
+        it = train.end() - 1;
+      }
+      it->x.push_back(static_cast<double>(r.episodes));
+      it->mean.push_back(r.value);
+      it->lo.push_back(r.value);
+      it->hi.push_back(r.value);
+    }
     // A picture needs points: runs stopped before their first evaluation or their first
     // finished episode get a line saying so instead.
     const auto any_points = [](const std::vector<Band>& bands) {
-      return std::any_of(bands.begin(), bands.end(), [](const Band& b) { return !b.x.empty(); });
+      return std::any_of(bands.begin(), bands.end(),
+                         [](const Band& b) { return !b.points && !b.x.empty(); });
     };
     const std::string base = FileSafe(task);
     // `kind` names the file (<task>-<kind>.png), `name` the picture, `none` what it lacks.
