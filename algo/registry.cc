@@ -23,6 +23,11 @@ const Algorithm& FindAlgorithm(const std::string& name) {
   throw std::invalid_argument("unknown algorithm '" + name + "'; known: " + known);
 }
 
+std::string BudgetBound(const std::string& name, const Settings& settings) {
+  const Algorithm& a = FindAlgorithm(name);
+  return a.budget_bound ? a.budget_bound(settings) : std::string();
+}
+
 void RegisterAlgorithm(Algorithm algorithm) {
   for (auto& a : Table()) {
     if (a.name == algorithm.name) {

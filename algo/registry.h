@@ -34,6 +34,9 @@ struct Algorithm {
 const std::vector<Algorithm>& Algorithms();
 // Throws std::invalid_argument listing the known names.
 const Algorithm& FindAlgorithm(const std::string& name);
+// Why runs of algorithm `name` with `settings` cannot change their budget once begun
+// (Algorithm::budget_bound), or "".
+std::string BudgetBound(const std::string& name, const Settings& settings);
 // Adds an algorithm (tests, extensions); a name already registered is replaced.
 void RegisterAlgorithm(Algorithm algorithm);
 

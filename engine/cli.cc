@@ -182,8 +182,8 @@ int RunCli(int argc, const char* const* argv, const vecenv::MujocoVersion& mujoc
   resume->add_option("--threads", resume_threads, "threads (default: as the run was started)");
   int64_t resume_steps = 0;
   resume->add_option("--steps", resume_steps,
-                     "env steps in total from now on (default: as planned); more extends a "
-                     "finished run, which then equals a run trained that long")
+                     "the run's budget: its env steps in total, not additional ones (default: "
+                     "as planned); more extends a finished run as if planned that long")
       ->check(CLI::PositiveNumber);
 
   CLI::App* sweep = app.add_subcommand(

@@ -17,8 +17,8 @@ namespace bsac::engine {
 std::vector<GridComparison> ReadComparisons(const toml::table& grid, const std::string& where,
                                             std::vector<std::string>& errors);
 // The [[reference]] tables, in file order, malformed ones reported the same way: each needs env,
-// return and one of steps or episodes (integers > 0), and may have label and metric (eval,
-// train or max-eval; train, the default, and the only one at an episode).
+// return and one of steps or episodes (integers > 0), and may have label and metric (eval, the
+// default at steps; train, the default and the only one at an episode; max-eval).
 std::vector<GridReference> ReadReferences(const toml::table& grid, const std::string& where,
                                           std::vector<std::string>& errors);
 

@@ -272,11 +272,13 @@ std::string PValue(double p) {
 }
 
 // The grid's comparisons whose groups are runs of `task`, at one budget (`budget` names it for
-// the seeds short of it) of the values `what` (empty when none).
+// the seeds short of it) of the values `what`, with the difference of AUC where the axis has
+// one (empty when there are none).
 std::string ComparisonTable(const std::vector<GridComparison>& specs,
                             const std::vector<Group>& groups, const std::string& task,
                             const std::string& budget, const SeedValues& values,
-                            const std::string& what) {
+                            const std::string& what, bool with_auc) {
+  const std::string auc_cell = with_auc ? " |" : "";
   std::string rows;
   for (const GridComparison& spec : specs) {
     const Group* side[2] = {nullptr, nullptr};
@@ -308,26 +310,35 @@ std::string ComparisonTable(const std::vector<GridComparison>& specs,
       }
     }
     if (!why.empty()) {
-      rows += fmt::format("| {} | {} | | | | | |\n", Cell(spec.label), Cell(why));
+      rows += fmt::format("| {} | {} | | | | |{}\n", Cell(spec.label), Cell(why), auc_cell);
       continue;
     }
     const Comparison c = Compare(score[0], score[1]);
-    const std::string auc_diff =
-        auc[0].empty() ? "-"
-                       : fmt::format("{:+.0f}", Summarize(auc[0]).mean - Summarize(auc[1]).mean);
     const std::string ci = std::isnan(c.ci_lo) ? "-" : fmt::format("[{:+.0f}, {:+.0f}]", c.ci_lo, c.ci_hi);
-    rows += fmt::format("| {} | {} ({}) against {} ({}) | {:+.0f} | {} | {} | {} ({}{}) | {} |\n",
+    rows += fmt::format("| {} | {} ({}) against {} ({}) | {:+.0f} | {} | {} | {} ({}{}) |",
                         Cell(spec.label), Num(Summarize(score[0]).mean), score[0].size(),
                         Num(Summarize(score[1]).mean), score[1].size(), c.diff, ci,
                         fmt::format("{:.2f}", c.prob_a_better), PValue(c.p_value), c.splits,
-                        c.exact ? " splits" : " draws", auc_diff);
+                        c.exact ? " splits" : " draws");
+    rows += with_auc ? fmt::format(" {:+.0f} |\n", Summarize(auc[0]).mean - Summarize(auc[1]).mean)
+                     : "\n";
   }
   if (rows.empty()) return rows;
   return "\nComparisons (" + what + " a - b with its 95% Welch interval; P(a > b) over seed pairs; "
-         "the two-sided permutation p of the difference; the same difference of AUC):\n\n"
-         "| comparison | a (seeds) against b (seeds) | a - b | 95% CI | P(a > b) | permutation p | "
-         "AUC a - b |\n|---|---|---|---|---|---|---|\n" +
+         "the two-sided permutation p of the difference" +
+         (with_auc ? "; the same difference of AUC" : "") +
+         "):\n\n| comparison | a (seeds) against b (seeds) | a - b | 95% CI | P(a > b) | "
+         "permutation p |" + (with_auc ? " AUC a - b |\n|---|---|---|---|---|---|---|\n"
+                                       : "\n|---|---|---|---|---|---|\n") +
          rows;
+}
+
+// The mean, standard error, 95% interval and IQM cells of a table row; one seed has no spread,
+// so no standard error and no interval.
+std::string StatsCells(const SeedStats& s) {
+  return fmt::format("{} | {} | {} | {}", Num(s.mean), s.n > 1 ? Num(s.se) : "-",
+                     s.n > 1 ? fmt::format("[{}, {}]", Num(s.ci_lo), Num(s.ci_hi)) : "-",
+                     Num(s.iqm));
 }
 
 // The tables of `task` at training episodes: the `episodes` asked for and those of the task's
@@ -357,12 +368,13 @@ std::string EpisodeTables(const std::string& task, const std::vector<const Group
       any = true;
       for (const Run* r : g->runs) steps.push_back(r->train_episode_step[e - 1]);
       const SeedStats s = Summarize(values);
-      rows += fmt::format("| {} | {} | {} | {} | {} | {} | {} |\n", g->label, s.n, Num(s.mean),
-                          s.n > 1 ? Num(s.se) : "-",
-                          s.n > 1 ? fmt::format("[{}, {}]", Num(s.ci_lo), Num(s.ci_hi)) : "-",
-                          Num(s.iqm), Num(Summarize(steps).mean));
+      rows += fmt::format("| {} | {} | {} | {} |\n", g->label, s.n, StatsCells(s),
+                          Num(Summarize(steps).mean));
     }
-    if (!any) continue;
+    if (!any) {
+      md += fmt::format("\nNo group has every seed at training episode {} yet.\n", e);
+      continue;
+    }
     for (const auto& r : refs) {
       if (r.env == task && r.episodes == e64) {
         rows += fmt::format("| published: {} | | {} | | | | |\n", Cell(r.label), Num(r.value));
@@ -377,7 +389,7 @@ std::string EpisodeTables(const std::string& task, const std::vector<const Group
         [e](const Group& g, std::vector<double>* v, std::vector<double>* a) {
           return TrainAveragesAt(g, e, v, a);
         },
-        "training-episode average");
+        "training-episode average", false);
   }
   return md;
 }
@@ -691,12 +703,8 @@ std::string WriteReport(const ReportOptions& o) {
         const std::string rate = std::isfinite(cpu)
                                      ? fmt::format("{:.0f}", cpu > 0 ? steps / cpu : 0.0)
                                      : fmt::format("{:.0f} wall", wall > 0 ? steps / wall : 0.0);
-        // One seed has no spread: no standard error, no interval.
-        const std::string se = s.n > 1 ? Num(s.se) : "-";
-        const std::string ci = s.n > 1 ? fmt::format("[{}, {}]", Num(s.ci_lo), Num(s.ci_hi)) : "-";
-        md += fmt::format("| {} | {} | {} | {} | {} | {} | {} | {} | {:.2f} | {} | {} |", g->label,
-                          s.n, Num(s.mean), se, ci, Num(s.iqm), Num(auc), Num(train), wall / 3600,
-                          Hours(cpu), rate);
+        md += fmt::format("| {} | {} | {} | {} | {} | {:.2f} | {} | {} |", g->label, s.n,
+                          StatsCells(s), Num(auc), Num(train), wall / 3600, Hours(cpu), rate);
         if (ref != nullptr) {
           const double ours = ref->metric == "train"      ? train
                               : ref->metric == "max-eval" ? MaxMeanEval(*g, b)
@@ -711,7 +719,7 @@ std::string WriteReport(const ReportOptions& o) {
           [b](const Group& g, std::vector<double>* v, std::vector<double>* a) {
             return ScoresAt(g, b, v, a);
           },
-          "score");
+          "score", true);
     }
     md += EpisodeTables(task, tg, groups, refs, comparisons, o.episodes);
     // Pictures.

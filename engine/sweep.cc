@@ -453,8 +453,7 @@ std::string SettingsDiffer(const fs::path& folder, const RunConfig& want, int64_
   if (have.algo != want.algo) return "algo is " + have.algo + ", the grid says " + want.algo;
   *planned = have.steps;
   if (have.steps < want.steps) {
-    const algo::Algorithm& a = algo::FindAlgorithm(want.algo);
-    const std::string bound = a.budget_bound ? a.budget_bound(want.learner()) : "";
+    const std::string bound = algo::BudgetBound(want.algo, want.learner());
     if (!bound.empty()) {
       return fmt::format("steps is {}, the grid says {}, and {} cannot be extended: {}",
                          have.steps, want.steps, want.algo, bound);
@@ -635,7 +634,8 @@ int RunSweepRanked(const SweepOptions& o, std::ostream& out, std::ostream& err, 
       std::string what = Name(s);
       int64_t planned = -1;
       const std::string differs = SettingsDiffer(f.folder, r->config, &planned);
-      if (s == State::kInterrupted && planned < r->config.steps && step >= planned) {
+      if (s == State::kInterrupted && planned >= 0 && planned < r->config.steps &&
+          step >= planned) {
         what = fmt::format("done at step {}; the grid extends it to {}", step, r->config.steps);
       } else if (s == State::kInterrupted || s == State::kRunning) {
         what += fmt::format(" at step {} of {}", std::max<int64_t>(step, 0), r->config.steps);

@@ -516,8 +516,6 @@ int Trainer::Resume(const std::string& run_dir, std::FILE* log, int threads_over
   }
   RunConfig config;
   ApplyToml(ReadFile(config_path.string()), config_path.string(), config);
-  config.out = run_dir;
-  if (threads_override > 0) config.threads = threads_override;
   // The newest checkpoint that reads: after a crash of the machine (not of the writer, whose
   // writes are atomic) the newest file may be damaged.
   const std::vector<std::string> all = CheckpointKeeper::List((dir / "checkpoints").string());
@@ -537,19 +535,30 @@ int Trainer::Resume(const std::string& run_dir, std::FILE* log, int threads_over
                              " checkpoints can be read");
   }
 
+  const RunConfig kept = config;  // config.toml as it is, for rewriting its budget
+  config.out = run_dir;
+  if (threads_override > 0) config.threads = threads_override;
   const int64_t planned = config.steps;
   if (steps > 0) config.steps = steps;
-  if (config.steps < latest_info.step) {
+  // The loop ends at the first multiple of envs at or past the budget.
+  const int64_t last = (config.steps + config.envs - 1) / config.envs * config.envs;
+  if (latest_info.step > last) {
     throw std::invalid_argument(fmt::format(
-        "run {} is at step {} (its latest checkpoint), past the {} steps asked for; give at "
-        "least {}", run_dir, latest_info.step, config.steps, latest_info.step));
+        "run {} is at step {} (its latest checkpoint), past the {} steps {}; give at least {}",
+        run_dir, latest_info.step, config.steps,
+        steps > 0 ? "asked for" : "its config.toml plans", latest_info.step));
   }
   {
-    // The budget the checkpoint was made under (config.toml may have been edited since).
+    // The settings the checkpoint was made under (config.toml may have been edited since); a
+    // checkpoint whose configuration no longer reads is judged by config.toml.
     RunConfig made;
-    ApplyToml(latest_info.config_toml, *latest, made);
-    const algo::Algorithm& a = algo::FindAlgorithm(config.algo);
-    const std::string bound = a.budget_bound ? a.budget_bound(config.learner()) : "";
+    try {
+      ApplyToml(latest_info.config_toml, *latest, made);
+    } catch (const std::exception&) {
+      made = config;
+      made.steps = planned;
+    }
+    const std::string bound = algo::BudgetBound(made.algo, made.learner());
     if (made.steps != config.steps && !bound.empty()) {
       throw std::invalid_argument(fmt::format(
           "run {} was made for {} steps and cannot continue to {}: {}. Train a new run with "
@@ -594,13 +603,14 @@ int Trainer::Resume(const std::string& run_dir, std::FILE* log, int threads_over
     if (config.steps != planned) {
       // The new budget is the run's from now on: a later plain `bsac resume`, the sweep and the
       // report read it there.
-      RunConfig kept;
-      ApplyToml(ReadFile(config_path.string()), config_path.string(), kept);
-      kept.steps = config.steps;
+      RunConfig budget = kept;
+      budget.steps = config.steps;
       try {
-        io::AtomicWriteText(config_path.string(), ToToml(kept));
+        io::AtomicWriteText(config_path.string(), ToToml(budget));
       } catch (const std::exception& e) {
-        throw WriteFailure(e.what());
+        throw WriteFailure(fmt::format("{} with the budget of {} steps ({}); it still plans {}, "
+                                       "so give --steps {} again", config_path.string(),
+                                       config.steps, e.what(), planned, config.steps));
       }
     }
     TruncateMetricsAfter((dir / "metrics.csv").string(), s.step);

@@ -835,7 +835,12 @@ void AtomicWriteText(const std::string& path, const std::string& text) {
       throw H5Error("cannot write " + tmp);
     }
   }
-  CommitRename(tmp, path);  // removes the temporary when the rename fails
+  try {
+    CommitRename(tmp, path);
+  } catch (...) {
+    std::remove(tmp.c_str());
+    throw;
+  }
 }
 
 int RemoveStaleTemporaries(const std::string& folder) {

@@ -62,6 +62,7 @@ TEST(PpoRun, TrainsEvaluatesAndResumesExactly) {
   EXPECT_EQ(longer.exit_code, 2);
   EXPECT_NE(longer.err.find("cannot continue to 4000: with anneal_lr"), std::string::npos)
       << longer.err;
+  EXPECT_EQ(ReadText(cut / "config.toml"), config);
   std::string edited = config;
   edited.replace(edited.find("steps = 3000"), 12, "steps = 6000");
   std::ofstream(cut / "config.toml") << edited;

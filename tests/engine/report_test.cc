@@ -399,9 +399,14 @@ b = "x"
   EXPECT_NE(md.find("| x | 2 | 121 | 50 | [-514, 756] | 121 | 1800 |"), std::string::npos) << md;
   EXPECT_NE(md.find("| y | 2 | 1121 | 50 | [486, 1756] | 1121 | 1800 |"), std::string::npos) << md;
   EXPECT_NE(md.find("| published: P | | 500 | | | | |"), std::string::npos) << md;
-  EXPECT_NE(md.find("| y against x | 1121 (2) against 121 (2) | +1000 |"), std::string::npos) << md;
-  EXPECT_NE(md.find("| -"), std::string::npos) << md;  // no AUC on the episode axis
+  // Welch: SE of the difference sqrt(5000 / 2 * 2) = 70.7 on 2 df, t 4.303: +-304. No AUC on the
+  // episode axis: the row ends with the permutation p of the 6 relabellings.
+  EXPECT_NE(md.find("| y against x | 1121 (2) against 121 (2) | +1000 | [+696, +1304] | 1.00 | "
+                    "0.33 (6 splits) |\n"),
+            std::string::npos)
+      << md;
   EXPECT_EQ(md.find("Training episode 200"), std::string::npos) << md;  // no run got there
+  EXPECT_NE(md.find("No group has every seed at training episode 200 yet."), std::string::npos);
   EXPECT_EQ(md.find("beyond every run"), std::string::npos) << md;
 }
 

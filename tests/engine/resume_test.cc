@@ -232,6 +232,18 @@ TEST(Resume, StepsExtendAFinishedRunIntoTheLongerRun) {
   EXPECT_TRUE(SameFinalParameters(whole, run));
 }
 
+// Several envs step together, so a run ends at the first multiple of envs at or past its budget
+// (1002 for 1001 steps of 2 envs); resuming it finds it done rather than past its budget.
+TEST(Resume, ARunOfSeveralEnvsEndedPastItsBudgetIsDone) {
+  const fs::path run = Fresh("resume_envs_past");
+  std::vector<std::string> train = TrainArgs(run, 1001);
+  train.insert(train.end(), {"--envs", "2"});
+  ASSERT_EQ(RunProcess(train).exit_code, 0);
+  const auto r = RunProcess({BsacBinary(), "resume", run.string()});
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("bsac: done, 1002 env steps"), std::string::npos) << r.out;
+}
+
 // A run killed (SIGKILL, power loss) after writing the replay dump of step 2000 but before its
 // checkpoint: the dump of its newest checkpoint (1000) is still there, so the resumed run equals
 // the uninterrupted one, and the dump of the checkpoint that never landed is removed.

@@ -18,6 +18,7 @@
 
 #include "engine/checkpoint_keeper.h"
 #include "engine/config.h"
+#include "engine/metrics.h"
 #include "io/h5_file.h"
 #include "tests/support/files.h"
 #include "tests/support/process.h"
@@ -154,6 +155,15 @@ TEST(Sweep, ARaisedBudgetExtendsFinishedRuns) {
   const auto b = FloatDatasets((fresh / "seed=0" / "checkpoints" / "checkpoint-2000.h5").string());
   ASSERT_FALSE(a.empty());
   EXPECT_EQ(a, b);
+  // Every evaluation and episode as the fresh run's, each once.
+  const auto rows = [](const fs::path& run) {
+    std::vector<std::pair<std::string, double>> out;
+    for (const MetricRow& r : ReadMetricRows((run / "metrics.csv").string())) {
+      out.emplace_back(r.kind, r.value);
+    }
+    return out;
+  };
+  EXPECT_EQ(rows(out / "seed=0"), rows(fresh / "seed=0"));
 
   const fs::path ppo = WriteGrid("sweep_extend_ppo.toml",
                                  "algo = \"ppo\"\nsteps = 4096\n[axes]\nseed = [0]\n");
