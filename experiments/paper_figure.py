@@ -23,13 +23,32 @@ LINES = {"BSAC": (76, 114, 176), "SAC": (221, 132, 82), "TD3": (85, 168, 104),
 
 
 def grid_lines(white, axis, least):
-    """Pixel positions of the white grid lines: runs of white pixels along `axis` longer than
-    `least`, without the white margins around the plot (the outermost runs of positions)."""
+    """Pixel positions of the white grid lines: single positions with more than `least` white
+    pixels along `axis` (the white margins around the plot are blocks of many)."""
     counts = white.sum(axis=axis)
-    hits = [i for i, c in enumerate(counts) if c > least]
-    # The margins are contiguous blocks at both ends; the grid lines are isolated positions.
-    lines = [i for i in hits if i - 1 not in hits and i + 1 not in hits]
-    return lines
+    hits = {i for i, c in enumerate(counts) if c > least}
+    return sorted(i for i in hits if i - 1 not in hits and i + 1 not in hits)
+
+
+def read(png, x_ticks, y_ticks, episodes):
+    """{algorithm: [return at each episode, None where its line is hidden]}."""
+    rgb = np.asarray(Image.open(png).convert("RGB")).astype(int)
+    white = (rgb == 255).all(axis=2)
+    xs = grid_lines(white, 0, white.shape[0] // 3)
+    ys = grid_lines(white, 1, white.shape[1] // 3)[::-1]  # bottom first
+    if len(xs) != len(x_ticks) or len(ys) != len(y_ticks):
+        raise SystemExit(f"found {len(xs)} vertical and {len(ys)} horizontal grid lines "
+                         f"({xs}, {ys}); give that many tick values")
+    out = {}
+    for name, colour in LINES.items():
+        out[name] = []
+        for e in episodes:
+            col = int(round(np.interp(e, x_ticks, xs)))
+            rows = np.nonzero((rgb[:, col - 2:col + 3] == colour).all(axis=2))[0]
+            # Rows grow downwards: interpolate on -row, which grows with the return.
+            out[name].append(float(np.interp(-np.median(rows), [-r for r in ys], y_ticks))
+                             if rows.size else None)
+    return out
 
 
 def main():
@@ -39,24 +58,11 @@ def main():
     p.add_argument("--y-ticks", type=float, nargs="+", required=True, help="the y tick values, bottom to top")
     p.add_argument("--episodes", type=float, nargs="+", required=True)
     args = p.parse_args()
-    rgb = np.asarray(Image.open(args.png).convert("RGB")).astype(int)
-    white = (rgb == 255).all(axis=2)
-    xs = grid_lines(white, 0, white.shape[0] // 3)
-    ys = sorted(grid_lines(white, 1, white.shape[1] // 3), reverse=True)  # bottom first
-    if len(xs) != len(args.x_ticks) or len(ys) != len(args.y_ticks):
-        raise SystemExit(f"found {len(xs)} vertical and {len(ys)} horizontal grid lines "
-                         f"({xs}, {ys}); give that many tick values")
-    x_of = lambda e: np.interp(e, args.x_ticks, xs)
-    y_of = lambda row: np.interp(-row, [-r for r in ys], args.y_ticks)
-    print("| episode | " + " | ".join(LINES) + " |")
-    print("|---|" + "---|" * len(LINES))
-    for e in args.episodes:
-        col = int(round(x_of(e)))
-        cells = []
-        for colour in LINES.values():
-            window = rgb[:, col - 2:col + 3]
-            rows = np.nonzero((window == colour).all(axis=2))[0]
-            cells.append(f"{y_of(np.median(rows)):.0f}" if rows.size else "-")
+    values = read(args.png, args.x_ticks, args.y_ticks, args.episodes)
+    print("| episode | " + " | ".join(values) + " |")
+    print("|---|" + "---|" * len(values))
+    for i, e in enumerate(args.episodes):
+        cells = ["-" if v[i] is None else f"{v[i]:.0f}" for v in values.values()]
         print(f"| {e:.0f} | " + " | ".join(cells) + " |")
 
 

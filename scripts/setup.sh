@@ -8,7 +8,7 @@ BSAC_PACKAGES=(
   build-essential cmake ccache pkg-config
   libmujoco-dev libqhull-dev libeigen3-dev libtbb-dev libhdf5-dev hdf5-tools
   libgtest-dev libbenchmark-dev libcli11-dev libtomlplusplus-dev libfmt-dev nlohmann-json3-dev
-  libopenblas-pthread-dev libxsmm-dev gnuplot-nox python3 python3-numpy python3-h5py
+  libopenblas-pthread-dev libxsmm-dev gnuplot-nox python3 python3-numpy python3-h5py python3-pil
   openmpi-bin libopenmpi-dev
 )
 

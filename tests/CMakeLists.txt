@@ -63,3 +63,7 @@ endif()
 add_test(NAME RoomEdges COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/room_edges_test.py
                                 ${PROJECT_SOURCE_DIR})
 set_tests_properties(RoomEdges PROPERTIES LABELS no_sanitizer)
+# The reading of the paper's figures (experiments/paper_figure.py) against a drawn one.
+add_test(NAME PaperFigure COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/paper_figure_test.py
+                                  ${PROJECT_SOURCE_DIR})
+set_tests_properties(PaperFigure PROPERTIES LABELS no_sanitizer SKIP_REGULAR_EXPRESSION "^skipped:")
