@@ -198,6 +198,11 @@ int RunCli(int argc, const char* const* argv, const vecenv::MujocoVersion& mujoc
       ->capture_default_str();
   sweep->add_flag("--list", sweep_options.list, "print the runs and their states; runs and writes nothing");
   sweep->add_flag("--retry-failed", sweep_options.retry_failed, "run failed runs again");
+  sweep->add_option("--recorded", sweep_options.recorded,
+                    "a folder of records (experiments/record.sh): runs recorded there as finished "
+                    "with the grid's settings are not run again (repeatable)")
+      ->allow_extra_args(false)
+      ->check(CLI::ExistingDirectory);
   sweep->add_option("--shard", sweep_shard,
                     "i/N: take only runs k with k % N == i (several machines, a job array)");
 

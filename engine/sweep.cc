@@ -31,6 +31,7 @@
 #include "engine/checkpoint.h"
 #include "engine/checkpoint_keeper.h"
 #include "engine/grid_tables.h"
+#include "engine/metrics.h"
 #include "engine/report.h"
 #include "engine/signals.h"
 #include "engine/trainer.h"
@@ -368,7 +369,7 @@ void ParseShard(const std::string& text, SweepOptions& options) {
 
 namespace {
 
-enum class State { kPending, kRunning, kInterrupted, kDone, kFailed };
+enum class State { kPending, kRunning, kInterrupted, kDone, kFailed, kRecorded };
 
 const char* Name(State s) {
   switch (s) {
@@ -377,6 +378,7 @@ const char* Name(State s) {
     case State::kInterrupted: return "interrupted";
     case State::kDone: return "done";
     case State::kFailed: return "failed";
+    case State::kRecorded: return "recorded";
   }
   return "?";
 }
@@ -473,6 +475,43 @@ std::string SettingsDiffer(const fs::path& folder, const RunConfig& want, int64_
       return d.key + " is " + algo::FormatSetting(have.Get(d.key)) + ", the grid says " +
              algo::FormatSetting(want.Get(d.key));
     }
+  }
+  return "";
+}
+
+// The first of `dirs` that holds a finished record of the run (RECORDS/<name>/: config.toml with
+// the grid's settings and budget, metrics.csv with its evaluation at the budget), "" for none.
+// *why_not: why a record that is there was not taken ("" when none is there).
+std::string RecordOf(const std::vector<std::string>& dirs, const GridRun& r, std::string* why_not) {
+  why_not->clear();
+  for (const std::string& dir : dirs) {
+    const fs::path folder = fs::path(dir) / r.name;
+    if (!fs::exists(folder / "config.toml") || !fs::exists(folder / "metrics.csv")) continue;
+    int64_t planned = -1;
+    std::string differs = SettingsDiffer(folder, r.config, &planned);
+    if (differs.empty() && planned != r.config.steps) {
+      // A record has no checkpoint to extend.
+      differs = fmt::format("steps is {}, the grid says {}", planned, r.config.steps);
+    }
+    if (!differs.empty()) {
+      *why_not = fmt::format("its record in {} holds other settings: {}", dir, differs);
+      continue;
+    }
+    double last_eval = -1;
+    try {
+      for (const MetricRow& row : ReadMetricRows((folder / "metrics.csv").string())) {
+        if (row.kind == "eval") last_eval = std::max(last_eval, row.step);
+      }
+    } catch (const std::exception& e) {
+      *why_not = fmt::format("its record in {} cannot be read: {}", dir, e.what());
+      continue;
+    }
+    if (last_eval < static_cast<double>(r.config.steps)) {
+      *why_not = fmt::format("its record in {} ends at evaluation step {} of {}", dir,
+                             std::max(last_eval, 0.0), r.config.steps);
+      continue;
+    }
+    return dir;
   }
   return "";
 }
@@ -641,6 +680,15 @@ int RunSweepRanked(const SweepOptions& o, std::ostream& out, std::ostream& err, 
         what += fmt::format(" at step {} of {}", std::max<int64_t>(step, 0), r->config.steps);
       }
       if (!differs.empty()) what = "its folder holds other settings: " + differs;
+      if (s == State::kPending && !o.recorded.empty()) {
+        std::string why_not;
+        const std::string record = RecordOf(o.recorded, *r, &why_not);
+        if (!record.empty()) {
+          what = "recorded in " + record;
+        } else if (!why_not.empty()) {
+          what += " (" + why_not + ")";
+        }
+      }
       if (s == State::kFailed) {
         std::string first = LastLines(f.failed, 1);
         if (!first.empty() && first.back() == '\n') first.pop_back();
@@ -658,7 +706,7 @@ int RunSweepRanked(const SweepOptions& o, std::ostream& out, std::ostream& err, 
                                : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   InstallStopSignals();
   std::map<pid_t, const GridRun*> running;
-  int done = 0, failed = 0;
+  int done = 0, failed = 0, recorded = 0;
   std::unique_ptr<Dispatcher> dispatcher;
   if (rank == 0) {
     // Rank 0 reads the states and holds the queue.
@@ -670,6 +718,14 @@ int RunSweepRanked(const SweepOptions& o, std::ostream& out, std::ostream& err, 
       const State s = StateOf(f, *r, &step);
       int64_t planned = -1;
       const std::string differs = SettingsDiffer(f.folder, r->config, &planned);
+      if (s == State::kPending && !o.recorded.empty()) {
+        std::string why_not;
+        if (!RecordOf(o.recorded, *r, &why_not).empty()) {
+          ++recorded;
+          continue;
+        }
+        if (!why_not.empty()) out << who << r->name << ": " << why_not << "; it runs\n";
+      }
       if (!differs.empty()) {
         ++failed;
         err << who << r->name << ": its folder " << f.folder.string()
@@ -687,8 +743,10 @@ int RunSweepRanked(const SweepOptions& o, std::ostream& out, std::ostream& err, 
         queue.push_back(mine_index[k]);
       }
     }
-    out << fmt::format("{}{} runs in {}; {} done, {} to run, {} at once{}\n", who, mine.size(),
-                       o.out, done, queue.size(), jobs,
+    out << fmt::format("{}{} runs in {}; {} done, {}{} to run, {} at once{}\n", who, mine.size(),
+                       o.out, done,
+                       o.recorded.empty() ? "" : fmt::format("{} recorded, ", recorded),
+                       queue.size(), jobs,
                        ranks > 1 ? fmt::format(" on each of {} ranks", ranks) : "");
 #ifdef BSAC_WITH_MPI
     if (ranks > 1) {
@@ -783,9 +841,11 @@ int RunSweepRanked(const SweepOptions& o, std::ostream& out, std::ostream& err, 
     return 0;
   }
   if (ranks == 1) {
-    out << fmt::format("{}{} of {} runs done, {} failed\n", who, done, mine.size(), failed);
+    out << fmt::format("{}{} of {} runs done{}, {} failed\n", who, done + recorded, mine.size(),
+                       recorded > 0 ? fmt::format(" ({} of them recorded)", recorded) : "",
+                       failed);
   } else {
-    out << fmt::format("{}{} runs done by this rank, {} failed\n", who, done, failed);
+    out << fmt::format("{}{} runs done by this rank, {} failed\n", who, done + recorded, failed);
   }
   return failed > 0 ? 1 : 0;
 }

@@ -7,7 +7,8 @@
 //            DIR/.sweep/<name>.toml (its config), .log (its output), .failed (its error).
 // A run's state is read from its folder: done (a checkpoint at its last step), interrupted at
 // step k (an earlier checkpoint), failed (.failed), running (a live process in .sweep/<name>.pid),
-// pending (nothing yet).
+// pending (nothing yet); a pending run is recorded when a --recorded folder holds a finished
+// record of it (RECORDS/<name>/config.toml with the grid's settings, metrics.csv to the end).
 #pragma once
 
 #include <cstdint>
@@ -63,6 +64,8 @@ struct SweepOptions {
   bool retry_failed = false;    // run failed runs again
   int shard_index = 0, shard_count = 1;  // --shard i/N: this process takes runs k % N == i
   std::string program;          // the bsac executable for the child runs (default: this one)
+  // Folders of records (experiments/record.sh): a pending run finished in one is not run again.
+  std::vector<std::string> recorded;
 };
 
 // Parses "i/N" (0 <= i < N); throws std::invalid_argument.

@@ -180,6 +180,77 @@ TEST(Sweep, ARaisedBudgetExtendsFinishedRuns) {
       << refused.out;
 }
 
+// Runs finished in a folder of records (config.toml and metrics.csv, as experiments/record.sh
+// keeps them) are not run again by a sweep into a new folder; a record that is unfinished or of
+// other settings is said and its run made.
+TEST(Sweep, RecordedRunsAreNotRunAgain) {
+  const std::string settings = "steps = 1000\neval_every = 500\neval_episodes = 1\n"
+                               "random_steps = 300\nbatch = 64\nbsn = \"sac\"\n"
+                               "env = \"Hopper-v2\"\n[axes]\nseed = [0, 1, 2]\n";
+  const fs::path grid = WriteGrid("sweep_recorded.toml", "hidden = 32\n" + settings);
+  const fs::path first = FreshDir("sweep_recorded_first"), records = FreshDir("sweep_records");
+  ASSERT_EQ(RunProcess({BsacBinary(), "sweep", grid.string(), "--out", first.string()}).exit_code,
+            0);
+  const auto record = [&](const std::string& run) {
+    fs::create_directories(records / run);
+    for (const char* file : {"config.toml", "metrics.csv"}) {
+      fs::copy_file(first / run / file, records / run / file);
+    }
+  };
+  record("seed=0");
+  record("seed=1");
+  record("seed=2");
+  // seed=1's record lost its final evaluation (the last line); seed=2's is of a wider network.
+  {
+    std::ifstream in(records / "seed=1" / "metrics.csv");
+    std::vector<std::string> lines;
+    for (std::string line; std::getline(in, line);) lines.push_back(line);
+    ASSERT_EQ(lines.back().rfind("eval,1000,", 0), 0u) << lines.back();
+    lines.pop_back();
+    std::ofstream cut(records / "seed=1" / "metrics.csv", std::ios::trunc);
+    for (const auto& line : lines) cut << line << "\n";
+  }
+  {
+    std::string config = bsac::testing::ReadText((records / "seed=2" / "config.toml").string());
+    const size_t at = config.find("hidden = 32");
+    ASSERT_NE(at, std::string::npos) << config;
+    config.replace(at, 11, "hidden = 48");
+    std::ofstream(records / "seed=2" / "config.toml", std::ios::trunc) << config;
+  }
+
+  const fs::path second = FreshDir("sweep_recorded_second");
+  const auto listed = RunProcess({BsacBinary(), "sweep", grid.string(), "--out", second.string(),
+                                  "--recorded", records.string(), "--list"});
+  ASSERT_EQ(listed.exit_code, 0) << listed.err;
+  EXPECT_NE(listed.out.find("seed=0" + std::string(54, ' ') + " recorded in " + records.string()),
+            std::string::npos)
+      << listed.out;
+  EXPECT_NE(listed.out.find("pending (its record in " + records.string() +
+                            " ends at evaluation step 500 of 1000)"),
+            std::string::npos)
+      << listed.out;
+  EXPECT_NE(listed.out.find("holds other settings: hidden is 48, the grid says 32"),
+            std::string::npos)
+      << listed.out;
+
+  const auto ran = RunProcess({BsacBinary(), "sweep", grid.string(), "--out", second.string(),
+                               "--recorded", records.string()});
+  ASSERT_EQ(ran.exit_code, 0) << ran.out << ran.err;
+  EXPECT_NE(ran.out.find("0 done, 1 recorded, 2 to run"), std::string::npos) << ran.out;
+  EXPECT_NE(ran.out.find("3 of 3 runs done (1 of them recorded)"), std::string::npos) << ran.out;
+  EXPECT_FALSE(fs::exists(second / "seed=0"));
+  // The runs made equal the first sweep's: the records changed nothing but what ran.
+  for (const char* run : {"seed=1", "seed=2"}) {
+    EXPECT_EQ(FloatDatasets((second / run / "checkpoints" / "checkpoint-1000.h5").string()),
+              FloatDatasets((first / run / "checkpoints" / "checkpoint-1000.h5").string()))
+        << run;
+  }
+  // A record folder that does not exist is refused before anything runs.
+  const auto missing = RunProcess({BsacBinary(), "sweep", grid.string(), "--out", second.string(),
+                                   "--recorded", (records / "none").string(), "--list"});
+  EXPECT_NE(missing.exit_code, 0);
+}
+
 // A stop that reaches runs still starting (before they handle signals: the default action ends
 // them) leaves them to start again next time; none is marked failed.
 TEST(Sweep, AStopAsRunsStartMarksNoneFailed) {
