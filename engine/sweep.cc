@@ -369,7 +369,7 @@ void ParseShard(const std::string& text, SweepOptions& options) {
 
 namespace {
 
-enum class State { kPending, kRunning, kInterrupted, kDone, kFailed, kRecorded };
+enum class State { kPending, kRunning, kInterrupted, kDone, kFailed };
 
 const char* Name(State s) {
   switch (s) {
@@ -378,7 +378,6 @@ const char* Name(State s) {
     case State::kInterrupted: return "interrupted";
     case State::kDone: return "done";
     case State::kFailed: return "failed";
-    case State::kRecorded: return "recorded";
   }
   return "?";
 }
