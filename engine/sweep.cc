@@ -440,9 +440,11 @@ std::string LastLines(const fs::path& log, size_t count) {
 // "" when the run folder's config.toml (if any) holds the grid's settings for the run (where it
 // lives and its thread count aside), else the first key that differs. A grid may plan more steps
 // than the folder's run (which `bsac resume --steps` then extends) unless the algorithm's
-// settings are tied to the budget. *planned: the folder's planned steps, -1 without a config.
-std::string SettingsDiffer(const fs::path& folder, const RunConfig& want, int64_t* planned) {
-  *planned = -1;
+// settings are tied to the budget. *planned (if given): the folder's planned steps, -1 without a
+// config.
+std::string SettingsDiffer(const fs::path& folder, const RunConfig& want,
+                           int64_t* planned = nullptr) {
+  if (planned != nullptr) *planned = -1;
   const fs::path file = folder / "config.toml";
   if (!fs::exists(file)) return "";
   RunConfig have;
@@ -452,7 +454,7 @@ std::string SettingsDiffer(const fs::path& folder, const RunConfig& want, int64_
     return e.what();
   }
   if (have.algo != want.algo) return "algo is " + have.algo + ", the grid says " + want.algo;
-  *planned = have.steps;
+  if (planned != nullptr) *planned = have.steps;
   if (have.steps < want.steps) {
     const std::string bound = algo::BudgetBound(want.algo, want.learner());
     if (!bound.empty()) {
@@ -715,8 +717,7 @@ int RunSweepRanked(const SweepOptions& o, std::ostream& out, std::ostream& err, 
       int64_t step = -1;
       const RunFiles f = FilesOf(o.out, *r);
       const State s = StateOf(f, *r, &step);
-      int64_t planned = -1;
-      const std::string differs = SettingsDiffer(f.folder, r->config, &planned);
+      const std::string differs = SettingsDiffer(f.folder, r->config);
       if (s == State::kPending && !o.recorded.empty()) {
         std::string why_not;
         if (!RecordOf(o.recorded, *r, &why_not).empty()) {
