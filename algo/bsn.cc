@@ -1,6 +1,7 @@
 #include "algo/bsn.h"
 
 #include <algorithm>
+#include <filesystem>
 #include <fstream>
 #include <map>
 #include <sstream>
@@ -306,7 +307,15 @@ BsnSpec LoadBsn(const std::string& preset_or_path, int action_size) {
         preset_or_path.find(".toml") == std::string::npos) {
       return MakeBsnPreset(preset_or_path, action_size);  // throws: unknown preset
     }
-    throw std::invalid_argument("cannot read BSN spec file '" + preset_or_path + "'");
+    std::string where;
+    if (!preset_or_path.empty() && preset_or_path[0] != '/') {
+      // A relative path is read from the working directory (a grid's or config's own folder
+      // does not count), which is the usual surprise when a sweep is started elsewhere.
+      std::error_code ec;
+      where = " (a relative path is read from the working directory, " +
+              std::filesystem::current_path(ec).string() + ")";
+    }
+    throw std::invalid_argument("cannot read BSN spec file '" + preset_or_path + "'" + where);
   }
   std::stringstream text;
   text << file.rdbuf();

@@ -135,6 +135,8 @@ TEST(BsnLoad, PresetOrFile) {
   std::ofstream(path) << MakeBsnPreset("walker2d-5p", 6).ToToml();
   EXPECT_EQ(LoadBsn(path, 6).num_nodes(), 5);
   ExpectError([] { LoadBsn("/nonexistent/x.toml", 6); }, {"cannot read", "/nonexistent/x.toml"});
+  ExpectError([] { LoadBsn("no-such-folder/x.toml", 6); },
+              {"cannot read BSN spec file 'no-such-folder/x.toml'", "from the working directory"});
   ExpectError([] { LoadBsn("hoper-3p", 3); }, {"unknown BSN preset 'hoper-3p'"});
 }
 
