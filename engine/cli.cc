@@ -207,15 +207,17 @@ int RunCli(int argc, const char* const* argv, const vecenv::MujocoVersion& mujoc
                     "i/N: take only runs k with k % N == i (several machines, a job array)");
 
   CLI::App* report = app.add_subcommand(
-      "report", "Tables and pictures over the runs of a folder (a sweep's), statistics over seeds");
+      "report", "Tables and pictures over the runs of folders (sweeps'), statistics over seeds");
   ReportOptions report_options;
-  report->add_option("dir", report_options.dir, "folder of run folders")
+  report->add_option("dirs", report_options.dirs,
+                     "folders of run folders, reported together (a run name in two is refused)")
       ->required()
       ->check(CLI::ExistingDirectory);
-  report->add_option("--out", report_options.out, "report folder (default: DIR/report)");
-  report->add_option("--grid", report_options.grid,
-                     "grid file whose [[reference]] and [[comparison]] tables to use (default: "
-                     "DIR/grid.toml)")
+  report->add_option("--out", report_options.out, "report folder (default: the first DIR/report)");
+  report->add_option("--grid", report_options.grids,
+                     "grid file whose [[reference]] and [[comparison]] tables to use; repeat "
+                     "for several (default: each DIR/grid.toml)")
+      ->allow_extra_args(false)  // one file per --grid: `--grid G DIR2` keeps DIR2 a folder
       ->check(CLI::ExistingFile);
   report->add_option("--budgets", report_options.budgets,
                      "env-step budgets of the tables (default: 100k, 300k, 1M, 3M and the runs' "
@@ -303,7 +305,8 @@ int RunCli(int argc, const char* const* argv, const vecenv::MujocoVersion& mujoc
     }
     if (*resume) return Trainer::Resume(resume_dir, stdout, resume_threads, resume_steps);
     if (*report) {
-      out << "bsac: wrote " << WriteReport(report_options) << "\n";
+      const std::string written = WriteReport(report_options);
+      out << "bsac: wrote " << written << "\n";
       return 0;
     }
     if (*sweep) {

@@ -37,6 +37,7 @@ std::string ReadText(const fs::path& path) {
 
 struct Run {
   std::string name;
+  fs::path folder;
   RunConfig config;
   std::vector<double> eval_step, eval_return;
   std::vector<double> train_episode_step, train_return;  // in episode order
@@ -511,9 +512,12 @@ Comparison Compare(const std::vector<double>& a, const std::vector<double>& b) {
 }
 
 std::string ReportCommand(const ReportOptions& o) {
-  std::string cmd = "bsac report " + o.dir;
+  std::string cmd = "bsac report";
+  for (const std::string& d : o.dirs) cmd += " " + d;
   if (!o.out.empty()) cmd += " --out " + o.out;
-  if (!o.grid.empty()) cmd += " --grid " + o.grid;
+  if (!o.grids.empty()) {
+    for (const std::string& g : o.grids) cmd += " --grid " + g;
+  }
   if (!o.budgets.empty()) {
     cmd += " --budgets";
     for (int64_t b : o.budgets) cmd += fmt::format(" {}", b);
@@ -552,36 +556,54 @@ double AreaUnderCurve(const std::vector<double>& steps, const std::vector<double
 }
 
 std::string WriteReport(const ReportOptions& o) {
-  const fs::path dir(o.dir);
-  const fs::path out = o.out.empty() ? dir / "report" : fs::path(o.out);
+  if (o.dirs.empty()) throw std::runtime_error("report: no folder of runs given");
+  const fs::path out = o.out.empty() ? fs::path(o.dirs.front()) / "report" : fs::path(o.out);
   std::vector<Run> runs;
-  std::vector<fs::path> folders;
-  for (const auto& e : fs::directory_iterator(dir)) {
-    if (e.is_directory() && fs::exists(e.path() / "config.toml") &&
-        fs::exists(e.path() / "metrics.csv")) {
-      folders.push_back(e.path());
+  // The same run twice (its settings and seed; a copy, or a record beside its run folder) would
+  // count as two seeds of its group.
+  std::map<std::pair<std::string, uint64_t>, fs::path> seen;
+  for (const std::string& d : o.dirs) {
+    std::vector<fs::path> folders;
+    for (const auto& e : fs::directory_iterator(d)) {
+      if (e.is_directory() && fs::exists(e.path() / "config.toml") &&
+          fs::exists(e.path() / "metrics.csv")) {
+        folders.push_back(e.path());
+      }
     }
-  }
-  std::sort(folders.begin(), folders.end());
-  for (const auto& f : folders) {
-    Run r;
-    r.name = f.filename().string();
-    ApplyToml(ReadText(f / "config.toml"), (f / "config.toml").string(), r.config);
-    ReadRun(f / "metrics.csv", r);
-    r.ran_on = RanOn(f / "sessions.toml");
-    runs.push_back(std::move(r));
-  }
-  if (runs.empty()) {
-    throw std::runtime_error(o.dir + " holds no run folders (folders with config.toml and "
-                             "metrics.csv)");
+    if (folders.empty()) {
+      throw std::runtime_error(d + " holds no run folders (folders with config.toml and "
+                               "metrics.csv)");
+    }
+    std::sort(folders.begin(), folders.end());
+    for (const auto& f : folders) {
+      Run r;
+      r.name = f.filename().string();
+      r.folder = f;
+      ApplyToml(ReadText(f / "config.toml"), (f / "config.toml").string(), r.config);
+      const auto [it, fresh] = seen.emplace(std::pair(ResultIdentity(r.config), r.config.seed), f);
+      if (!fresh) {
+        throw std::runtime_error("report: " + it->second.string() + " and " + f.string() +
+                                 " are the same run (the same settings and seed); report their "
+                                 "folders separately, or leave one out");
+      }
+      ReadRun(f / "metrics.csv", r);
+      r.ran_on = RanOn(f / "sessions.toml");
+      runs.push_back(std::move(r));
+    }
   }
   std::vector<GridReference> refs;
   std::vector<GridComparison> comparisons;
-  const fs::path grid_path = o.grid.empty() ? dir / "grid.toml" : fs::path(o.grid);
-  if (!o.grid.empty() && !fs::exists(grid_path)) {
-    throw std::runtime_error("report: --grid " + o.grid + " does not exist");
+  std::vector<fs::path> grid_paths;
+  for (const std::string& g : o.grids) {
+    if (!fs::exists(g)) throw std::runtime_error("report: --grid " + g + " does not exist");
+    grid_paths.emplace_back(g);
   }
-  if (fs::exists(grid_path)) {
+  if (o.grids.empty()) {
+    for (const std::string& d : o.dirs) {
+      if (fs::exists(fs::path(d) / "grid.toml")) grid_paths.push_back(fs::path(d) / "grid.toml");
+    }
+  }
+  for (const fs::path& grid_path : grid_paths) {
     toml::table grid;
     try {
       grid = toml::parse(ReadText(grid_path), grid_path.string());
@@ -590,8 +612,21 @@ std::string WriteReport(const ReportOptions& o) {
                                            e.source().begin.line, e.description()));
     }
     std::vector<std::string> errors;
-    comparisons = ReadComparisons(grid, grid_path.string() + ": ", errors);
-    refs = ReadReferences(grid, grid_path.string() + ": ", errors);
+    // A table given by two files (a sweep's grid and the repository's copy) counts once.
+    for (GridComparison& c : ReadComparisons(grid, grid_path.string() + ": ", errors)) {
+      if (std::none_of(comparisons.begin(), comparisons.end(),
+                       [&](const GridComparison& x) { return x.a == c.a && x.b == c.b; })) {
+        comparisons.push_back(std::move(c));
+      }
+    }
+    for (GridReference& r : ReadReferences(grid, grid_path.string() + ": ", errors)) {
+      if (std::none_of(refs.begin(), refs.end(), [&](const GridReference& x) {
+            return x.env == r.env && x.label == r.label && x.metric == r.metric &&
+                   x.steps == r.steps && x.episodes == r.episodes && x.value == r.value;
+          })) {
+        refs.push_back(std::move(r));
+      }
+    }
     if (!errors.empty()) throw std::runtime_error(errors.front());
   }
 
@@ -607,6 +642,23 @@ std::string WriteReport(const ReportOptions& o) {
     }
     groups[it->second].runs.push_back(&r);
   }
+  // Groups of other settings under one label in one task (two sweeps' "paper_bsn=sac" at other
+  // budgets, or folders named alike by hand) are told apart by the folder of their first run,
+  // or by that run's name where they share the folder. Comparisons name them so.
+  std::map<std::pair<std::string, std::string>, std::vector<Group*>> same_label;
+  for (Group& g : groups) same_label[{g.env, g.label}].push_back(&g);
+  for (auto& [key, clash] : same_label) {
+    if (clash.size() < 2) continue;
+    std::set<fs::path> parents;
+    for (const Group* g : clash) parents.insert(g->runs.front()->folder.parent_path());
+    for (Group* g : clash) {
+      const fs::path& first = g->runs.front()->folder;
+      g->label += " (" +
+                  (parents.size() == clash.size() ? first.parent_path().filename().string()
+                                                  : first.filename().string()) +
+                  ")";
+    }
+  }
   std::vector<std::string> tasks;
   for (const auto& g : groups) {
     if (std::find(tasks.begin(), tasks.end(), g.env) == tasks.end()) tasks.push_back(g.env);
@@ -618,7 +670,9 @@ std::string WriteReport(const ReportOptions& o) {
   }
 
   fs::create_directories(out);
-  std::string md = "# Report: " + o.dir + "\n\n";
+  std::string title;
+  for (const std::string& d : o.dirs) title += (title.empty() ? "" : ", ") + d;
+  std::string md = "# Report: " + title + "\n\n";
   md += fmt::format("{} runs in {} groups (runs whose settings differ only in the seed). Made by "
                     "`{}`.\n\n",
                     runs.size(), groups.size(), ReportCommand(o));

@@ -1,4 +1,4 @@
-// `bsac report`: tables and pictures over the runs of a sweep folder (or any folder of run
+// `bsac report`: tables and pictures over the runs of sweep folders (or any folders of run
 // folders), with statistics over seeds.
 //
 // Data flow: DIR/*/config.toml + metrics.csv -> groups (runs whose settings differ only in the
@@ -62,15 +62,17 @@ double AreaUnderCurve(const std::vector<double>& steps, const std::vector<double
                       int64_t budget);
 
 struct ReportOptions {
-  std::string dir;                  // folder of run folders (a sweep's --out)
-  std::string out;                  // report folder (default: DIR/report)
+  // Folders of run folders (sweeps' --out), one or more: their runs are reported together, so
+  // that groups of different sweeps can be compared. A run name in two of them is an error.
+  std::vector<std::string> dirs;
+  std::string out;                  // report folder (default: the first DIR/report)
   std::vector<int64_t> budgets;     // empty: 100k, 300k, 1M, 3M and every run's last step
   // Training-episode budgets (the paper's axis), besides those of published figures given at an
   // episode.
   std::vector<int64_t> episodes;
-  // The file of [[reference]] and [[comparison]] tables (a grid file); empty: DIR/grid.toml if
-  // there is one.
-  std::string grid;
+  // Files of [[reference]] and [[comparison]] tables (grid files); empty: each DIR/grid.toml
+  // there is. A reference or comparison given by several of them counts once.
+  std::vector<std::string> grids;
 };
 // The command that makes this report again, for its "Made by" line.
 std::string ReportCommand(const ReportOptions& options);

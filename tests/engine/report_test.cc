@@ -152,7 +152,7 @@ TEST(Report, CpuHoursWhereEveryRunCountedThem) {
   make("bsac-s0", "hopper-3p", 0, {"500", "1000"});
   make("bsac-s1", "hopper-3p", 1, {});  // begun by an engine before the column
   ReportOptions o;
-  o.dir = dir.string();
+  o.dirs = {dir.string()};
   o.budgets = {10000};
   std::stringstream s;
   s << std::ifstream(WriteReport(o)).rdbuf();
@@ -202,7 +202,7 @@ TEST(Report, SyntheticRunsGiveTheirKnownMeans) {
       << session("avx512", "Cooperlake", 12000);
   std::ofstream(dir / "sac-s1" / "sessions.toml") << "[[session]\n";
   ReportOptions o;
-  o.dir = dir.string();
+  o.dirs = {dir.string()};
   o.budgets = {10000, 20000};
   const std::string path = WriteReport(o);
   std::ifstream in(path);
@@ -255,7 +255,7 @@ b = "td3"
   const fs::path other = fs::path(::testing::TempDir()) / "report_synthetic_grid.toml";
   std::ofstream(other) << "[[comparison]]\na = \"sac\"\nb = \"bsac\"\nlabel = \"from --grid\"\n"
                           "[[comparison]]\na = \"sax\"\nb = \"bsax\"\nlabel = \"a | typo\"\n";
-  o.grid = other.string();
+  o.grids = {other.string()};
   std::stringstream third;
   third << std::ifstream(WriteReport(o)).rdbuf();
   EXPECT_NE(third.str().find("| from --grid | 1500 (2) against 600 (2) | +900 |"), std::string::npos)
@@ -265,8 +265,80 @@ b = "td3"
                              "sax or of bsax"),
             std::string::npos)
       << third.str();
-  o.grid = (dir / "missing.toml").string();
+  o.grids = {(dir / "missing.toml").string()};
   EXPECT_THROW(WriteReport(o), std::runtime_error);
+}
+
+// Several folders (two sweeps') are one report: a group of one compared with a group of the
+// other, a comparison given by two grid files counted once, and the same run (settings and
+// seed) in two folders refused rather than counted as two seeds.
+TEST(Report, FoldersOfSeveralSweepsAreReportedTogether) {
+  const fs::path root = fs::path(::testing::TempDir()) / "report_folders";
+  fs::remove_all(root);
+  const auto make = [&](const fs::path& dir, const std::string& name, const std::string& bsn,
+                        uint64_t seed, double level) {
+    std::ofstream m = HopperRun(dir, name, bsn, seed, 10000);
+    m << "kind,step,wall_seconds,episode,return,length,eval_std,eval_min,eval_max\n";
+    for (int e = 1; e <= 2; ++e) m << "eval," << e * 5000 << ",10," << e << "," << level << ",1000,0,0,0\n";
+  };
+  make(root / "a", "sac_seed=0", "sac", 0, 1000);
+  make(root / "a", "sac_seed=1", "sac", 1, 1400);
+  make(root / "b", "bsac_seed=0", "hopper-3p", 0, 300);
+  make(root / "b", "bsac_seed=1", "hopper-3p", 1, 500);
+  const std::string table = "[[comparison]]\na = \"bsac\"\nb = \"sac\"\nlabel = \"across\"\n";
+  std::ofstream(root / "g1.toml") << table;
+  std::ofstream(root / "g2.toml") << table
+                                   << "[[reference]]\nenv = \"Hopper-v2\"\nsteps = 10000\n"
+                                      "label = \"R\"\nreturn = 900\n";
+  ReportOptions o;
+  o.dirs = {(root / "a").string(), (root / "b").string()};
+  o.grids = {(root / "g1.toml").string(), (root / "g2.toml").string()};
+  o.out = (root / "report").string();
+  o.budgets = {10000};
+  std::stringstream s;
+  s << std::ifstream(WriteReport(o)).rdbuf();
+  const std::string md = s.str();
+  EXPECT_NE(md.find("4 runs in 2 groups"), std::string::npos) << md;
+  EXPECT_NE(md.find("Made by `bsac report " + (root / "a").string() + " " + (root / "b").string() +
+                    " --out " + o.out + " --grid " + (root / "g1.toml").string() + " --grid " +
+                    (root / "g2.toml").string() + " --budgets 10000`"),
+            std::string::npos)
+      << md;
+  // bsac 400 against sac 1200: -800, once.
+  const std::string row = "| across | 400 (2) against 1200 (2) | -800 |";
+  ASSERT_NE(md.find(row), std::string::npos) << md;
+  EXPECT_EQ(md.find(row, md.find(row) + 1), std::string::npos) << md;
+  EXPECT_NE(md.find("published (R; eval) |"), std::string::npos) << md;
+
+  // Without --grid, each folder's grid.toml: here only b's.
+  std::ofstream(root / "b" / "grid.toml") << table;
+  o.grids.clear();
+  std::stringstream again;
+  again << std::ifstream(WriteReport(o)).rdbuf();
+  EXPECT_NE(again.str().find(row), std::string::npos) << again.str();
+
+  // A run of the same name and seed but other settings is a third group, told apart from the
+  // first by its folder; a copy of a run under another name is refused.
+  make(root / "b", "sac_seed=0", "independent-3", 0, 700);
+  std::stringstream third;
+  third << std::ifstream(WriteReport(o)).rdbuf();
+  EXPECT_NE(third.str().find("5 runs in 3 groups"), std::string::npos) << third.str();
+  EXPECT_NE(third.str().find("| sac (a) | 2 | 1200 |"), std::string::npos) << third.str();
+  EXPECT_NE(third.str().find("| sac (b) | 1 | 700 |"), std::string::npos) << third.str();
+  EXPECT_NE(third.str().find("| across | no runs of sac yet |"), std::string::npos) << third.str();
+  make(root / "b", "copy", "sac", 1, 1400);
+  try {
+    WriteReport(o);
+    ADD_FAILURE() << "a copy of a run was accepted";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find((root / "a" / "sac_seed=1").string() + " and " +
+                                         (root / "b" / "copy").string() + " are the same run"),
+              std::string::npos)
+        << e.what();
+  }
+  fs::remove_all(root / "b" / "copy");
+  o.dirs.push_back((root / "g1.toml").string());  // not a folder of runs
+  EXPECT_THROW(WriteReport(o), std::exception);
 }
 
 // Published figures are compared with ours of their kind (eval: the score; train: the training
@@ -320,7 +392,7 @@ steps = 20000
 return = 1000
 )";
   ReportOptions o;
-  o.dir = dir.string();
+  o.dirs = {dir.string()};
   o.budgets = {10000, 15000, 20000};
   std::ifstream in(WriteReport(o));
   std::stringstream s;
@@ -383,7 +455,7 @@ a = "y"
 b = "x"
 )";
   ReportOptions o;
-  o.dir = dir.string();
+  o.dirs = {dir.string()};
   o.episodes = {50};
   std::ifstream in(WriteReport(o));
   std::stringstream s;
