@@ -714,18 +714,22 @@ std::string WriteReport(const ReportOptions& o) {
         any = any || all;
       }
       if (!any) continue;
-      const GridReference* ref = nullptr;
+      // Every published figure at this budget (SAC's and TD3's at 1M, say), two columns each.
+      std::vector<const GridReference*> at;
       for (const auto& r : refs) {
-        if (r.env == task && r.steps == b) ref = &r;
+        if (r.env == task && r.steps == b) at.push_back(&r);
       }
       md += "\n### " + Steps(b) + " env steps\n\n";
       md += "| group | seeds | mean | SE | 95% CI | IQM | AUC | train avg (last 100) | wall h / run "
             "| CPU h / run | env steps / CPU s |";
-      md += ref ? fmt::format(" published ({}; {}) | ours - published |\n", ref->label,
-                              ref->metric)
-                : "\n";
-      md += std::string("|---|---|---|---|---|---|---|---|---|---|---|") +
-            (ref ? "---|---|\n" : "\n");
+      std::string rule = "|---|---|---|---|---|---|---|---|---|---|---|", empty;
+      for (const GridReference* ref : at) {
+        md += fmt::format(" published ({}; {}) | ours - published |", Cell(ref->label),
+                          ref->metric);
+        rule += "---|---|";
+        empty += " | |";
+      }
+      md += "\n" + rule + "\n";
       for (const Group* g : tg) {
         std::vector<double> scores, aucs, trains, walls, cpus;
         int reached = 0;
@@ -740,8 +744,7 @@ std::string WriteReport(const ReportOptions& o) {
         }
         if (reached < static_cast<int>(g->runs.size())) {
           md += fmt::format("| {} | {} | incomplete: {} of {} seeds reached {} | | | | | | | | |{}\n",
-                            g->label, g->runs.size(), reached, g->runs.size(), Steps(b),
-                            ref ? " | |" : "");
+                            g->label, g->runs.size(), reached, g->runs.size(), Steps(b), empty);
           continue;
         }
         const SeedStats s = Summarize(scores);
@@ -759,14 +762,13 @@ std::string WriteReport(const ReportOptions& o) {
                                      : fmt::format("{:.0f} wall", wall > 0 ? steps / wall : 0.0);
         md += fmt::format("| {} | {} | {} | {} | {} | {:.2f} | {} | {} |", g->label, s.n,
                           StatsCells(s), Num(auc), Num(train), wall / 3600, Hours(cpu), rate);
-        if (ref != nullptr) {
+        for (const GridReference* ref : at) {
           const double ours = ref->metric == "train"      ? train
                               : ref->metric == "max-eval" ? MaxMeanEval(*g, b)
                                                           : s.mean;
-          md += fmt::format(" {} | {:+.0f} ({}) |\n", Num(ref->value), ours - ref->value, Num(ours));
-        } else {
-          md += "\n";
+          md += fmt::format(" {} | {:+.0f} ({}) |", Num(ref->value), ours - ref->value, Num(ours));
         }
+        md += "\n";
       }
       md += ComparisonTable(
           comparisons, groups, task, Steps(b),

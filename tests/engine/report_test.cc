@@ -390,6 +390,12 @@ label = "C"
 metric = "max-eval"
 steps = 20000
 return = 1000
+
+[[reference]]
+env = "Hopper-v2"
+label = "D | E"
+steps = 20000
+return = 400
 )";
   ReportOptions o;
   o.dirs = {dir.string()};
@@ -407,8 +413,14 @@ return = 1000
   EXPECT_NE(md.find("| 200 | +100 (300) |"), std::string::npos) << md;
   // 15k: training averages level = 100, 300 -> 200.
   EXPECT_NE(md.find("| 150 | +50 (200) |"), std::string::npos) << md;
-  // 20k: the mean curve peaks at e = 4: (400 + 1200) / 2 = 800.
-  EXPECT_NE(md.find("| 1000 | -200 (800) |"), std::string::npos) << md;
+  // 20k: the mean curve peaks at e = 4: (400 + 1200) / 2 = 800; beside it, a second figure at
+  // the same budget gets columns of its own: the score, the mean of evaluations 1-4 (250 and
+  // 750), 500.
+  EXPECT_NE(md.find("published (C; max-eval) | ours - published | published (D \\| E; eval) | "
+                    "ours - published |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n"),
+            std::string::npos)
+      << md;
+  EXPECT_NE(md.find("| 1000 | -200 (800) | 400 | +100 (500) |\n"), std::string::npos) << md;
 }
 
 // On the paper's axis: at training episode E each seed's figure is the mean return of its
