@@ -1,0 +1,39 @@
+#!/usr/bin/env bash
+# The reproduction issue's sweeps in the order of its items (docs/reproduction.md, "Status"), run
+# one after another, two runs at a time with one thread each at nice 19, OpenBLAS overrides
+# removed. Every sweep makes only what is missing: a run recorded in experiments/records/NAME is
+# skipped, an interrupted one resumes from its checkpoint, a finished one is left. So after a
+# stop, a reboot or a new machine, the same command continues the campaign:
+#   setsid experiments/campaign.sh [BSAC] [RUNS_ROOT] > RUNS_ROOT/campaign.out 2>&1 < /dev/null &
+# BSAC defaults to `bsac` on the PATH, RUNS_ROOT to /work/runs (outside the repository: run
+# folders are large). Runs from the repository's root (grids name spec files relative to it).
+# Record finished runs with experiments/record.sh; this script writes nothing into the repository.
+set -u
+cd "$(dirname "$0")/.."
+bsac=${1:-bsac} root=${2:-/work/runs}
+items=(
+  structure-300k structure-hopper-300k baselines-300k  # item 3
+  walker2d-1m hopper-1m                                # item 4
+  humanoid-300k                                        # item 5
+)
+# SIGTERM (`pkill -f campaign.sh`), or SIGINT where the script was not started in the
+# background of another script (which ignores it), stops the running sweep, which checkpoints
+# its runs and exits 0, and then ends the campaign instead of starting the next sweep.
+stop=0 child=
+trap 'stop=1; if [ -n "$child" ]; then kill -TERM "$child" 2>/dev/null; fi' INT TERM
+for name in "${items[@]}"; do
+  recorded=()
+  if [ -d "experiments/records/$name" ]; then recorded=(--recorded "experiments/records/$name"); fi
+  echo "campaign: $(date -u +%FT%TZ) $name"
+  nice -n 19 env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE "$bsac" sweep "experiments/$name.toml" \
+    --out "$root/$name" "${recorded[@]}" --jobs 2 &
+  child=$!
+  wait "$child"
+  status=$?
+  while kill -0 "$child" 2>/dev/null; do wait "$child"; status=$?; done  # a trap cut the wait
+  child=
+  if [ $stop -eq 1 ]; then echo "campaign: stopped; run it again to continue"; exit 0; fi
+  # A failed run (exit 1) does not hold up the other sweeps; a grid error (2) ends the campaign.
+  if [ $status -ne 0 ] && [ $status -ne 1 ]; then exit $status; fi
+done
+echo "campaign: $(date -u +%FT%TZ) every sweep has run"
