@@ -203,6 +203,10 @@ int RunCli(int argc, const char* const* argv, const vecenv::MujocoVersion& mujoc
                     "with the grid's settings are not run again (repeatable)")
       ->allow_extra_args(false)
       ->check(CLI::ExistingDirectory);
+  sweep->add_option("--runs", sweep_options.runs,
+                    "take only runs whose name matches this shell pattern, e.g. 'dag*' "
+                    "(repeatable; --list shows the names)")
+      ->allow_extra_args(false);
   sweep->add_option("--shard", sweep_shard,
                     "i/N: take only runs k with k % N == i (several machines, a job array)");
 

@@ -1,6 +1,7 @@
 #include "engine/sweep.h"
 
 #include <fcntl.h>
+#include <fnmatch.h>
 #include <signal.h>
 #include <spawn.h>
 #include <sys/wait.h>
@@ -653,10 +654,30 @@ int RunSweepRanked(const SweepOptions& o, std::ostream& out, std::ostream& err, 
     g << grid.resolved_toml;
     if (!g) throw std::runtime_error("sweep: cannot write " + (fs::path(o.out) / "grid.toml").string());
   }
+  // --runs: checked against the whole grid (not the shard), so that a typo is an error on every
+  // machine of a sharded sweep alike.
+  const auto selected = [&](const GridRun& r) {
+    if (o.runs.empty()) return true;
+    return std::any_of(o.runs.begin(), o.runs.end(), [&](const std::string& pattern) {
+      return fnmatch(pattern.c_str(), r.name.c_str(), 0) == 0;
+    });
+  };
+  for (const std::string& pattern : o.runs) {
+    if (std::none_of(grid.runs.begin(), grid.runs.end(), [&](const GridRun& r) {
+          return fnmatch(pattern.c_str(), r.name.c_str(), 0) == 0;
+        })) {
+      if (rank == 0) {
+        err << fmt::format("bsac sweep: --runs '{}' matches no run of {} (its first run: {}; "
+                           "--list shows them all)\n",
+                           pattern, o.grid, grid.runs.front().name);
+      }
+      return 2;
+    }
+  }
   std::vector<const GridRun*> mine;
   std::vector<int> mine_index;
   for (size_t i = 0; i < grid.runs.size(); ++i) {
-    if (static_cast<int>(i % o.shard_count) == o.shard_index) {
+    if (static_cast<int>(i % o.shard_count) == o.shard_index && selected(grid.runs[i])) {
       mine.push_back(&grid.runs[i]);
       mine_index.push_back(static_cast<int>(i));
     }
@@ -666,6 +687,7 @@ int RunSweepRanked(const SweepOptions& o, std::ostream& out, std::ostream& err, 
     if (rank != 0) return 0;
     out << fmt::format("{} runs", grid.runs.size());
     if (o.shard_count > 1) out << fmt::format(", {} in shard {}/{}", mine.size(), o.shard_index, o.shard_count);
+    if (!o.runs.empty() && o.shard_count == 1) out << fmt::format(", {} selected by --runs", mine.size());
     out << "\n";
     for (const GridRun* r : mine) {
       int64_t step = -1;
@@ -743,8 +765,10 @@ int RunSweepRanked(const SweepOptions& o, std::ostream& out, std::ostream& err, 
         queue.push_back(mine_index[k]);
       }
     }
-    out << fmt::format("{}{} runs in {}; {} done, {}{} to run, {} at once{}\n", who, mine.size(),
-                       o.out, done,
+    out << fmt::format("{}{} runs in {}{}; {} done, {}{} to run, {} at once{}\n", who, mine.size(),
+                       o.out,
+                       o.runs.empty() ? "" : fmt::format(" (of {}, by --runs)", grid.runs.size()),
+                       done,
                        o.recorded.empty() ? "" : fmt::format("{} recorded, ", recorded),
                        queue.size(), jobs,
                        ranks > 1 ? fmt::format(" on each of {} ranks", ranks) : "");

@@ -63,6 +63,9 @@ struct SweepOptions {
   bool list = false;            // print the runs and their states, run nothing
   bool retry_failed = false;    // run failed runs again
   int shard_index = 0, shard_count = 1;  // --shard i/N: this process takes runs k % N == i
+  // --runs: only runs whose name matches one of these shell patterns (fnmatch: *, ?, [...]);
+  // empty: every run. A pattern that matches no run of the grid is an error.
+  std::vector<std::string> runs;
   std::string program;          // the bsac executable for the child runs (default: this one)
   // Folders of records (experiments/record.sh): a pending run finished in one is not run again.
   std::vector<std::string> recorded;

@@ -11,22 +11,30 @@
 set -u
 cd "$(dirname "$0")/.."
 bsac=${1:-bsac} root=${2:-/work/runs}
+# Each entry: a grid of experiments/, then optionally --runs patterns (docs/sweep.md) for a part
+# of it. Item 3's TD3 diagnostics (paper-era-episode, the one-setting ablations' seeds 1-2:
+# which TD3 setting explains the gap to the TD3 paper, answered in docs/results.md by single
+# seeds) come last, after the items that bear on BSAC against SAC.
 items=(
-  structure-300k structure-hopper-300k baselines-300k  # item 3
-  walker2d-1m hopper-1m                                # item 4
-  humanoid-300k                                        # item 5
+  "structure-300k" "structure-hopper-300k" "baselines-300k dag*"  # item 3
+  "walker2d-1m" "hopper-1m"                                       # item 4
+  "humanoid-300k"                                                 # item 5
+  "baselines-300k"                                                # item 3's diagnostics
 )
 # SIGTERM (`pkill -f campaign.sh`), or SIGINT where the script was not started in the
 # background of another script (which ignores it), stops the running sweep, which checkpoints
 # its runs and exits 0, and then ends the campaign instead of starting the next sweep.
 stop=0 child=
 trap 'stop=1; if [ -n "$child" ]; then kill -TERM "$child" 2>/dev/null; fi' INT TERM
-for name in "${items[@]}"; do
+for item in "${items[@]}"; do
+  read -r -a words <<< "$item"  # split without expanding the patterns
+  name=${words[0]} only=()
+  for p in "${words[@]:1}"; do only+=(--runs "$p"); done
   recorded=()
   if [ -d "experiments/records/$name" ]; then recorded=(--recorded "experiments/records/$name"); fi
-  echo "campaign: $(date -u +%FT%TZ) $name"
+  echo "campaign: $(date -u +%FT%TZ) $item"
   nice -n 19 env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE "$bsac" sweep "experiments/$name.toml" \
-    --out "$root/$name" "${recorded[@]}" --jobs 2 &
+    --out "$root/$name" "${recorded[@]}" "${only[@]}" --jobs 2 &
   child=$!
   wait "$child"
   status=$?

@@ -307,6 +307,39 @@ TEST(Sweep, ShardsCoverTheGridOnce) {
   EXPECT_EQ(o.shard_count, 8);
 }
 
+// --runs takes the runs whose names match a shell pattern (with shards: within the shard); a
+// pattern that matches no run of the grid is an error, not an empty sweep.
+TEST(Sweep, RunsPatternsSelectByName) {
+  const fs::path grid = WriteGrid("sweep_runs.toml", kGrid);
+  const fs::path out = FreshDir("sweep_runs");
+  const auto names = [](const std::string& text) {
+    std::set<std::string> got;
+    std::istringstream lines(text);
+    std::string line;
+    while (std::getline(lines, line)) {
+      if (line.rfind("  env=", 0) == 0) got.insert(line.substr(2, line.find(' ', 2) - 2));
+    }
+    return got;
+  };
+  auto r = RunProcess({BsacBinary(), "sweep", grid.string(), "--out", out.string(), "--list",
+                       "--runs", "*Walker*", "--runs", "env=Hopper-v2_seed=[1]"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(names(r.out), (std::set<std::string>{"env=Walker2d-v2_seed=0", "env=Walker2d-v2_seed=1",
+                                                 "env=Hopper-v2_seed=1"}))
+      << r.out;
+  EXPECT_NE(r.out.find("4 runs, 3 selected by --runs"), std::string::npos) << r.out;
+  // Shard 0/2 holds runs 0 and 2 (both Hopper); of them, --runs keeps seed 1.
+  r = RunProcess({BsacBinary(), "sweep", grid.string(), "--out", out.string(), "--list",
+                  "--shard", "0/2", "--runs", "*seed=1"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(names(r.out), (std::set<std::string>{"env=Hopper-v2_seed=1"})) << r.out;
+  r = RunProcess({BsacBinary(), "sweep", grid.string(), "--out", out.string(), "--runs",
+                  "env=Walker2d_seed=0"});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("--runs 'env=Walker2d_seed=0' matches no run of"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(out / "env=Hopper-v2_seed=0")) << "a bad pattern started runs";
+}
+
 TEST(Sweep, VariantsMultiplyAndApplyWhereTheySay) {
   const fs::path grid = WriteGrid("sweep_variants.toml", std::string(kGrid) + R"(
 [[variant]]
