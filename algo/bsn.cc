@@ -308,12 +308,14 @@ BsnSpec LoadBsn(const std::string& preset_or_path, int action_size) {
       return MakeBsnPreset(preset_or_path, action_size);  // throws: unknown preset
     }
     std::string where;
-    if (!preset_or_path.empty() && preset_or_path[0] != '/') {
+    std::error_code ec;
+    if (!preset_or_path.empty() && preset_or_path[0] != '/' &&
+        !std::filesystem::exists(preset_or_path, ec)) {
       // A relative path is read from the working directory (a grid's or config's own folder
       // does not count), which is the usual surprise when a sweep is started elsewhere.
-      std::error_code ec;
-      where = " (a relative path is read from the working directory, " +
-              std::filesystem::current_path(ec).string() + ")";
+      const std::filesystem::path cwd = std::filesystem::current_path(ec);
+      where = " (a relative path is read from the working directory" +
+              (ec ? std::string() : ", " + cwd.string()) + ")";
     }
     throw std::invalid_argument("cannot read BSN spec file '" + preset_or_path + "'" + where);
   }

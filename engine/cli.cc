@@ -214,7 +214,8 @@ int RunCli(int argc, const char* const* argv, const vecenv::MujocoVersion& mujoc
       "report", "Tables and pictures over the runs of folders (sweeps'), statistics over seeds");
   ReportOptions report_options;
   report->add_option("dirs", report_options.dirs,
-                     "folders of run folders, reported together (a run name in two is refused)")
+                     "folders of run folders, reported together (the same run, settings and "
+                     "seed, in two is refused); give them before the options")
       ->required()
       ->check(CLI::ExistingDirectory);
   report->add_option("--out", report_options.out, "report folder (default: the first DIR/report)");

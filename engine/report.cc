@@ -120,6 +120,8 @@ namespace {
 struct Group {
   std::string label, env;
   std::vector<const Run*> runs;
+  // The run names without the seed, before `label` told apart groups that shared them.
+  std::string base;
 };
 
 // The best mean over seeds of the evaluations at steps <= b that every seed has: the TD3
@@ -284,11 +286,20 @@ std::string ComparisonTable(const std::vector<GridComparison>& specs,
   for (const GridComparison& spec : specs) {
     const Group* side[2] = {nullptr, nullptr};
     int found[2] = {0, 0};
-    for (const Group& g : groups) {
-      for (int i = 0; i < 2; ++i) {
-        if (g.label == (i == 0 ? spec.a : spec.b)) {
+    std::string shared[2];  // the labels of the groups a renamed name now stands for
+    for (int i = 0; i < 2; ++i) {
+      const std::string& name = i == 0 ? spec.a : spec.b;
+      // This task's group of that label; else this task's groups renamed from it; else a group
+      // of that label in another task (named as such below).
+      for (int pass = 0; pass < 3 && found[i] == 0; ++pass) {
+        for (const Group& g : groups) {
+          const bool match = pass == 0   ? g.label == name && g.env == task
+                             : pass == 1 ? g.base == name && g.label != name && g.env == task
+                                         : g.label == name;
+          if (!match) continue;
           side[i] = &g;
           ++found[i];
+          if (pass == 1) shared[i] += (shared[i].empty() ? "" : ", ") + g.label;
         }
       }
     }
@@ -300,7 +311,9 @@ std::string ComparisonTable(const std::vector<GridComparison>& specs,
       const std::string& name = i == 0 ? spec.a : spec.b;
       const std::string sep = why.empty() ? "" : "; ";
       if (found[i] == 0) why += sep + fmt::format("no runs of {} yet", name);
-      else if (found[i] > 1) why += sep + fmt::format("{} names {} groups", name, found[i]);
+      else if (found[i] > 1 && !shared[i].empty()) {
+        why += sep + fmt::format("{} names {} groups here: {}; name one", name, found[i], shared[i]);
+      } else if (found[i] > 1) why += sep + fmt::format("{} names {} groups", name, found[i]);
       else if (side[i]->env != task) why += sep + fmt::format("{} is a {} group", name, side[i]->env);
     }
     std::vector<double> score[2], auc[2];
@@ -562,7 +575,14 @@ std::string WriteReport(const ReportOptions& o) {
   // The same run twice (its settings and seed; a copy, or a record beside its run folder) would
   // count as two seeds of its group.
   std::map<std::pair<std::string, uint64_t>, fs::path> seen;
-  for (const std::string& d : o.dirs) {
+  for (size_t i = 0; i < o.dirs.size(); ++i) {
+    const std::string& d = o.dirs[i];
+    for (size_t j = 0; j < i; ++j) {
+      std::error_code ec;
+      if (fs::equivalent(o.dirs[j], d, ec)) {
+        throw std::runtime_error("report: " + d + " is given twice (also as " + o.dirs[j] + ")");
+      }
+    }
     std::vector<fs::path> folders;
     for (const auto& e : fs::directory_iterator(d)) {
       if (e.is_directory() && fs::exists(e.path() / "config.toml") &&
@@ -638,13 +658,14 @@ std::string WriteReport(const ReportOptions& o) {
     auto it = by_identity.find(id);
     if (it == by_identity.end()) {
       it = by_identity.emplace(id, groups.size()).first;
-      groups.push_back({WithoutSeed(r.name), r.config.env, {}});
+      groups.push_back({WithoutSeed(r.name), r.config.env, {}, WithoutSeed(r.name)});
     }
     groups[it->second].runs.push_back(&r);
   }
   // Groups of other settings under one label in one task (two sweeps' "paper_bsn=sac" at other
-  // budgets, or folders named alike by hand) are told apart by the folder of their first run,
-  // or by that run's name where they share the folder. Comparisons name them so.
+  // budgets, or folders named alike by hand) are told apart by the folder of their first run as
+  // given, or by that run's folder where they share it; a label that still repeats gets a
+  // number. Comparisons name them so.
   std::map<std::pair<std::string, std::string>, std::vector<Group*>> same_label;
   for (Group& g : groups) same_label[{g.env, g.label}].push_back(&g);
   for (auto& [key, clash] : same_label) {
@@ -654,10 +675,13 @@ std::string WriteReport(const ReportOptions& o) {
     for (Group* g : clash) {
       const fs::path& first = g->runs.front()->folder;
       g->label += " (" +
-                  (parents.size() == clash.size() ? first.parent_path().filename().string()
-                                                  : first.filename().string()) +
-                  ")";
+                  (parents.size() == clash.size() ? first.parent_path() : first).string() + ")";
     }
+  }
+  std::map<std::pair<std::string, std::string>, int> uses;
+  for (Group& g : groups) {
+    const int n = ++uses[{g.env, g.label}];
+    if (n > 1) g.label += fmt::format(" [{}]", n);
   }
   std::vector<std::string> tasks;
   for (const auto& g : groups) {
@@ -834,7 +858,9 @@ std::string WriteReport(const ReportOptions& o) {
   std::string unmatched;
   for (const GridComparison& spec : comparisons) {
     bool any = false;
-    for (const Group& g : groups) any = any || g.label == spec.a || g.label == spec.b;
+    for (const Group& g : groups) {
+      any = any || g.label == spec.a || g.label == spec.b || g.base == spec.a || g.base == spec.b;
+    }
     if (!any) unmatched += fmt::format("- {}: no runs of {} or of {}\n", spec.label, spec.a, spec.b);
   }
   if (!unmatched.empty()) {

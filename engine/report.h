@@ -63,7 +63,8 @@ double AreaUnderCurve(const std::vector<double>& steps, const std::vector<double
 
 struct ReportOptions {
   // Folders of run folders (sweeps' --out), one or more: their runs are reported together, so
-  // that groups of different sweeps can be compared. A run name in two of them is an error.
+  // that groups of different sweeps can be compared. The same run (settings and seed) in two of
+  // them, or a folder given twice, is an error.
   std::vector<std::string> dirs;
   std::string out;                  // report folder (default: the first DIR/report)
   std::vector<int64_t> budgets;     // empty: 100k, 300k, 1M, 3M and every run's last step

@@ -647,13 +647,6 @@ int RunSweepRanked(const SweepOptions& o, std::ostream& out, std::ostream& err, 
   }
   const fs::path meta = fs::path(o.out) / ".sweep";
   const std::string who = ranks > 1 ? fmt::format("bsac sweep [rank {}]: ", rank) : "bsac sweep: ";
-  // --list only reads: the folder's grid.toml stays the record of the grid that ran.
-  if (rank == 0 && !o.list) {
-    fs::create_directories(meta);
-    std::ofstream g(fs::path(o.out) / "grid.toml");
-    g << grid.resolved_toml;
-    if (!g) throw std::runtime_error("sweep: cannot write " + (fs::path(o.out) / "grid.toml").string());
-  }
   // --runs: checked against the whole grid (not the shard), so that a typo is an error on every
   // machine of a sharded sweep alike.
   const auto selected = [&](const GridRun& r) {
@@ -674,6 +667,14 @@ int RunSweepRanked(const SweepOptions& o, std::ostream& out, std::ostream& err, 
       return 2;
     }
   }
+  // After every check, so that a bad --runs leaves the folder as it was. --list only reads: the
+  // folder's grid.toml stays the record of the grid that ran.
+  if (rank == 0 && !o.list) {
+    fs::create_directories(meta);
+    std::ofstream g(fs::path(o.out) / "grid.toml");
+    g << grid.resolved_toml;
+    if (!g) throw std::runtime_error("sweep: cannot write " + (fs::path(o.out) / "grid.toml").string());
+  }
   std::vector<const GridRun*> mine;
   std::vector<int> mine_index;
   for (size_t i = 0; i < grid.runs.size(); ++i) {
@@ -687,7 +688,9 @@ int RunSweepRanked(const SweepOptions& o, std::ostream& out, std::ostream& err, 
     if (rank != 0) return 0;
     out << fmt::format("{} runs", grid.runs.size());
     if (o.shard_count > 1) out << fmt::format(", {} in shard {}/{}", mine.size(), o.shard_index, o.shard_count);
-    if (!o.runs.empty() && o.shard_count == 1) out << fmt::format(", {} selected by --runs", mine.size());
+    if (!o.runs.empty()) {
+      out << (o.shard_count > 1 ? " by --runs" : fmt::format(", {} selected by --runs", mine.size()));
+    }
     out << "\n";
     for (const GridRun* r : mine) {
       int64_t step = -1;
@@ -767,7 +770,7 @@ int RunSweepRanked(const SweepOptions& o, std::ostream& out, std::ostream& err, 
     }
     out << fmt::format("{}{} runs in {}{}; {} done, {}{} to run, {} at once{}\n", who, mine.size(),
                        o.out,
-                       o.runs.empty() ? "" : fmt::format(" (of {}, by --runs)", grid.runs.size()),
+                       o.runs.empty() ? "" : " (selected by --runs)",
                        done,
                        o.recorded.empty() ? "" : fmt::format("{} recorded, ", recorded),
                        queue.size(), jobs,

@@ -4,13 +4,18 @@
 # removed. Every sweep makes only what is missing: a run recorded in experiments/records/NAME is
 # skipped, an interrupted one resumes from its checkpoint, a finished one is left. So after a
 # stop, a reboot or a new machine, the same command continues the campaign:
-#   setsid experiments/campaign.sh [BSAC] [RUNS_ROOT] > RUNS_ROOT/campaign.out 2>&1 < /dev/null &
+#   setsid experiments/campaign.sh [BSAC] [RUNS_ROOT] >> RUNS_ROOT/campaign.out 2>&1 < /dev/null &
+#   kill "$(cat RUNS_ROOT/campaign.pid)"     # stops it: every running run writes a checkpoint
 # BSAC defaults to `bsac` on the PATH, RUNS_ROOT to /work/runs (outside the repository: run
 # folders are large). Runs from the repository's root (grids name spec files relative to it).
 # Record finished runs with experiments/record.sh; this script writes nothing into the repository.
 set -u
-cd "$(dirname "$0")/.."
 bsac=${1:-bsac} root=${2:-/work/runs}
+# Relative paths are the caller's, before the cd.
+case $bsac in */*) bsac=$(realpath "$bsac") ;; esac
+mkdir -p "$root" && root=$(realpath "$root") || exit 2
+cd "$(dirname "$0")/.." || exit 2
+echo $$ > "$root/campaign.pid"
 # Each entry: a grid of experiments/, then optionally --runs patterns (docs/sweep.md) for a part
 # of it. Item 3's TD3 diagnostics (paper-era-episode, the one-setting ablations' seeds 1-2:
 # which TD3 setting explains the gap to the TD3 paper, answered in docs/results.md by single
@@ -21,12 +26,15 @@ items=(
   "humanoid-300k"                                                 # item 5
   "baselines-300k"                                                # item 3's diagnostics
 )
-# SIGTERM (`pkill -f campaign.sh`), or SIGINT where the script was not started in the
-# background of another script (which ignores it), stops the running sweep, which checkpoints
-# its runs and exits 0, and then ends the campaign instead of starting the next sweep.
+# SIGTERM (the kill above), or SIGINT where the script was not started in the background of
+# another script (which ignores it), stops the running sweep, which checkpoints its runs and
+# exits 0, and then ends the campaign instead of starting the next sweep. (A signal to the
+# sweep alone stops only that sweep; the campaign goes on with the next.)
 stop=0 child=
 trap 'stop=1; if [ -n "$child" ]; then kill -TERM "$child" 2>/dev/null; fi' INT TERM
+stopped() { echo "campaign: stopped; run it again to continue"; rm -f "$root/campaign.pid"; exit 0; }
 for item in "${items[@]}"; do
+  if [ $stop -eq 1 ]; then stopped; fi
   read -r -a words <<< "$item"  # split without expanding the patterns
   name=${words[0]} only=()
   for p in "${words[@]:1}"; do only+=(--runs "$p"); done
@@ -36,12 +44,15 @@ for item in "${items[@]}"; do
   nice -n 19 env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE "$bsac" sweep "experiments/$name.toml" \
     --out "$root/$name" "${recorded[@]}" "${only[@]}" --jobs 2 &
   child=$!
+  if [ $stop -eq 1 ]; then kill -TERM "$child" 2>/dev/null; fi  # a stop before child was set
   wait "$child"
   status=$?
-  while kill -0 "$child" 2>/dev/null; do wait "$child"; status=$?; done  # a trap cut the wait
+  # A trap cuts the wait (status > 128) while the sweep still checkpoints its runs.
+  while [ $status -gt 128 ] && kill -0 "$child" 2>/dev/null; do wait "$child"; status=$?; done
   child=
-  if [ $stop -eq 1 ]; then echo "campaign: stopped; run it again to continue"; exit 0; fi
+  if [ $stop -eq 1 ]; then stopped; fi
   # A failed run (exit 1) does not hold up the other sweeps; a grid error (2) ends the campaign.
   if [ $status -ne 0 ] && [ $status -ne 1 ]; then exit $status; fi
 done
 echo "campaign: $(date -u +%FT%TZ) every sweep has run"
+rm -f "$root/campaign.pid"

@@ -323,9 +323,23 @@ TEST(Report, FoldersOfSeveralSweepsAreReportedTogether) {
   std::stringstream third;
   third << std::ifstream(WriteReport(o)).rdbuf();
   EXPECT_NE(third.str().find("5 runs in 3 groups"), std::string::npos) << third.str();
-  EXPECT_NE(third.str().find("| sac (a) | 2 | 1200 |"), std::string::npos) << third.str();
-  EXPECT_NE(third.str().find("| sac (b) | 1 | 700 |"), std::string::npos) << third.str();
-  EXPECT_NE(third.str().find("| across | no runs of sac yet |"), std::string::npos) << third.str();
+  const std::string sac_a = "sac (" + (root / "a").string() + ")";
+  const std::string sac_b = "sac (" + (root / "b").string() + ")";
+  EXPECT_NE(third.str().find("| " + sac_a + " | 2 | 1200 |"), std::string::npos) << third.str();
+  EXPECT_NE(third.str().find("| " + sac_b + " | 1 | 700 |"), std::string::npos) << third.str();
+  EXPECT_NE(third.str().find("| across | sac names 2 groups here: " + sac_a + ", " + sac_b +
+                             "; name one |"),
+            std::string::npos)
+      << third.str();
+  // Named so, a comparison takes one of them.
+  std::ofstream(root / "g3.toml") << "[[comparison]]\na = \"bsac\"\nb = \"" << sac_b
+                                  << "\"\nlabel = \"against b\"\n";
+  o.grids = {(root / "g3.toml").string()};
+  std::stringstream fourth;
+  fourth << std::ifstream(WriteReport(o)).rdbuf();
+  EXPECT_NE(fourth.str().find("| against b | 400 (2) against 700 (1) | -300 |"), std::string::npos)
+      << fourth.str();
+  o.grids.clear();
   make(root / "b", "copy", "sac", 1, 1400);
   try {
     WriteReport(o);
@@ -337,6 +351,14 @@ TEST(Report, FoldersOfSeveralSweepsAreReportedTogether) {
         << e.what();
   }
   fs::remove_all(root / "b" / "copy");
+  ReportOptions twice = o;
+  twice.dirs = {(root / "a").string(), (root / "b" / ".." / "a").string()};
+  try {
+    WriteReport(twice);
+    ADD_FAILURE() << "a folder given twice was accepted";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("is given twice"), std::string::npos) << e.what();
+  }
   o.dirs.push_back((root / "g1.toml").string());  // not a folder of runs
   EXPECT_THROW(WriteReport(o), std::exception);
 }

@@ -333,11 +333,13 @@ TEST(Sweep, RunsPatternsSelectByName) {
                   "--shard", "0/2", "--runs", "*seed=1"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_EQ(names(r.out), (std::set<std::string>{"env=Hopper-v2_seed=1"})) << r.out;
+  EXPECT_NE(r.out.find("4 runs, 1 in shard 0/2 by --runs"), std::string::npos) << r.out;
   r = RunProcess({BsacBinary(), "sweep", grid.string(), "--out", out.string(), "--runs",
                   "env=Walker2d_seed=0"});
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("--runs 'env=Walker2d_seed=0' matches no run of"), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(out / "env=Hopper-v2_seed=0")) << "a bad pattern started runs";
+  EXPECT_FALSE(fs::exists(out / "grid.toml")) << "a bad pattern wrote the folder's grid";
 }
 
 TEST(Sweep, VariantsMultiplyAndApplyWhereTheySay) {
