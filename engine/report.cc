@@ -120,9 +120,10 @@ namespace {
 struct Group {
   std::string label, env;
   std::vector<const Run*> runs;
-  // The run names without the seed, before `label` told apart groups that shared them.
-  std::string base;
 };
+
+// The run names without the seed: the label before groups that shared it were told apart.
+std::string BaseLabel(const Group& g) { return WithoutSeed(g.runs.front()->name); }
 
 // The best mean over seeds of the evaluations at steps <= b that every seed has: the TD3
 // paper's "max average return".
@@ -294,7 +295,7 @@ std::string ComparisonTable(const std::vector<GridComparison>& specs,
       for (int pass = 0; pass < 3 && found[i] == 0; ++pass) {
         for (const Group& g : groups) {
           const bool match = pass == 0   ? g.label == name && g.env == task
-                             : pass == 1 ? g.base == name && g.label != name && g.env == task
+                             : pass == 1 ? g.label != name && g.env == task && BaseLabel(g) == name
                                          : g.label == name;
           if (!match) continue;
           side[i] = &g;
@@ -528,9 +529,7 @@ std::string ReportCommand(const ReportOptions& o) {
   std::string cmd = "bsac report";
   for (const std::string& d : o.dirs) cmd += " " + d;
   if (!o.out.empty()) cmd += " --out " + o.out;
-  if (!o.grids.empty()) {
-    for (const std::string& g : o.grids) cmd += " --grid " + g;
-  }
+  for (const std::string& g : o.grids) cmd += " --grid " + g;
   if (!o.budgets.empty()) {
     cmd += " --budgets";
     for (int64_t b : o.budgets) cmd += fmt::format(" {}", b);
@@ -658,7 +657,7 @@ std::string WriteReport(const ReportOptions& o) {
     auto it = by_identity.find(id);
     if (it == by_identity.end()) {
       it = by_identity.emplace(id, groups.size()).first;
-      groups.push_back({WithoutSeed(r.name), r.config.env, {}, WithoutSeed(r.name)});
+      groups.push_back({WithoutSeed(r.name), r.config.env, {}});
     }
     groups[it->second].runs.push_back(&r);
   }
@@ -859,7 +858,8 @@ std::string WriteReport(const ReportOptions& o) {
   for (const GridComparison& spec : comparisons) {
     bool any = false;
     for (const Group& g : groups) {
-      any = any || g.label == spec.a || g.label == spec.b || g.base == spec.a || g.base == spec.b;
+      const std::string base = BaseLabel(g);
+      any = any || g.label == spec.a || g.label == spec.b || base == spec.a || base == spec.b;
     }
     if (!any) unmatched += fmt::format("- {}: no runs of {} or of {}\n", spec.label, spec.a, spec.b);
   }

@@ -649,16 +649,16 @@ int RunSweepRanked(const SweepOptions& o, std::ostream& out, std::ostream& err, 
   const std::string who = ranks > 1 ? fmt::format("bsac sweep [rank {}]: ", rank) : "bsac sweep: ";
   // --runs: checked against the whole grid (not the shard), so that a typo is an error on every
   // machine of a sharded sweep alike.
+  const auto matches = [](const std::string& pattern, const GridRun& r) {
+    return fnmatch(pattern.c_str(), r.name.c_str(), 0) == 0;
+  };
   const auto selected = [&](const GridRun& r) {
-    if (o.runs.empty()) return true;
-    return std::any_of(o.runs.begin(), o.runs.end(), [&](const std::string& pattern) {
-      return fnmatch(pattern.c_str(), r.name.c_str(), 0) == 0;
-    });
+    return o.runs.empty() || std::any_of(o.runs.begin(), o.runs.end(),
+                                         [&](const std::string& p) { return matches(p, r); });
   };
   for (const std::string& pattern : o.runs) {
-    if (std::none_of(grid.runs.begin(), grid.runs.end(), [&](const GridRun& r) {
-          return fnmatch(pattern.c_str(), r.name.c_str(), 0) == 0;
-        })) {
+    if (std::none_of(grid.runs.begin(), grid.runs.end(),
+                     [&](const GridRun& r) { return matches(pattern, r); })) {
       if (rank == 0) {
         err << fmt::format("bsac sweep: --runs '{}' matches no run of {} (its first run: {}; "
                            "--list shows them all)\n",
