@@ -574,6 +574,7 @@ std::string WriteReport(const ReportOptions& o) {
   // The same run twice (its settings and seed; a copy, or a record beside its run folder) would
   // count as two seeds of its group.
   std::map<std::pair<std::string, uint64_t>, fs::path> seen;
+  std::vector<std::string> empty;  // folders given that hold no run yet
   for (size_t i = 0; i < o.dirs.size(); ++i) {
     const std::string& d = o.dirs[i];
     for (size_t j = 0; j < i; ++j) {
@@ -589,9 +590,10 @@ std::string WriteReport(const ReportOptions& o) {
         folders.push_back(e.path());
       }
     }
+    // One folder of several may be a sweep that has not started: the report is of the others.
     if (folders.empty()) {
-      throw std::runtime_error(d + " holds no run folders (folders with config.toml and "
-                               "metrics.csv)");
+      empty.push_back(d);
+      continue;
     }
     std::sort(folders.begin(), folders.end());
     for (const auto& f : folders) {
@@ -609,6 +611,11 @@ std::string WriteReport(const ReportOptions& o) {
       r.ran_on = RanOn(f / "sessions.toml");
       runs.push_back(std::move(r));
     }
+  }
+  if (runs.empty()) {
+    throw std::runtime_error(fmt::format("{} {} no run folders (folders with config.toml and "
+                                         "metrics.csv)",
+                                         fmt::join(empty, ", "), empty.size() == 1 ? "holds" : "hold"));
   }
   std::vector<GridReference> refs;
   std::vector<GridComparison> comparisons;
@@ -865,6 +872,10 @@ std::string WriteReport(const ReportOptions& o) {
   }
   if (!unmatched.empty()) {
     md += "\n## Comparisons that match no group here\n\n" + unmatched;
+  }
+  if (!empty.empty()) {
+    md += fmt::format("\n{} {} no run folders yet.\n", fmt::join(empty, ", "),
+                      empty.size() == 1 ? "holds" : "hold");
   }
   md += "\n## Runs\n\nRan on: the CPU, kernel set / OpenBLAS core and commit of each start and "
         "resume (the run's sessions.toml); runs under other kernels are equally valid seeds, not "

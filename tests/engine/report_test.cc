@@ -359,6 +359,26 @@ TEST(Report, FoldersOfSeveralSweepsAreReportedTogether) {
   } catch (const std::runtime_error& e) {
     EXPECT_NE(std::string(e.what()).find("is given twice"), std::string::npos) << e.what();
   }
+  // A sweep not started yet (an empty folder) is named, and the others are reported; with no
+  // runs at all the report is refused.
+  fs::create_directories(root / "c");
+  ReportOptions later = o;
+  later.dirs.push_back((root / "c").string());
+  std::stringstream fifth;
+  fifth << std::ifstream(WriteReport(later)).rdbuf();
+  EXPECT_NE(fifth.str().find("5 runs in 3 groups"), std::string::npos) << fifth.str();
+  EXPECT_NE(fifth.str().find((root / "c").string() + " holds no run folders yet."),
+            std::string::npos)
+      << fifth.str();
+  later.dirs = {(root / "c").string()};
+  try {
+    WriteReport(later);
+    ADD_FAILURE() << "a report of no runs was written";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find((root / "c").string() + " holds no run folders"),
+              std::string::npos)
+        << e.what();
+  }
   o.dirs.push_back((root / "g1.toml").string());  // not a folder of runs
   EXPECT_THROW(WriteReport(o), std::exception);
 }
