@@ -307,6 +307,19 @@ std::string ComparisonTable(const std::vector<GridComparison>& specs,
     if ((side[0] == nullptr || side[0]->env != task) && (side[1] == nullptr || side[1]->env != task)) {
       continue;
     }
+    // Names shared by several tasks' groups (paper_bsn=sac of Hopper and of Walker2d): a
+    // comparison whose two sides are both groups of another task only, belongs to that task.
+    const auto in_task = [&](const std::string& name, const std::string& env) {
+      return std::any_of(groups.begin(), groups.end(), [&](const Group& g) {
+        return g.env == env && (g.label == name || BaseLabel(g) == name);
+      });
+    };
+    if (!(in_task(spec.a, task) && in_task(spec.b, task)) &&
+        std::any_of(groups.begin(), groups.end(), [&](const Group& g) {
+          return g.env != task && in_task(spec.a, g.env) && in_task(spec.b, g.env);
+        })) {
+      continue;
+    }
     std::string why;
     for (int i = 0; i < 2; ++i) {
       const std::string& name = i == 0 ? spec.a : spec.b;

@@ -383,6 +383,72 @@ TEST(Report, FoldersOfSeveralSweepsAreReportedTogether) {
   EXPECT_THROW(WriteReport(o), std::exception);
 }
 
+// Two tasks whose groups share names (each task's `sac`): a comparison goes to the task that
+// holds both of its groups, and one across tasks is named in each task it touches.
+TEST(Report, ComparisonsBelongToTheTaskHoldingBothGroups) {
+  const fs::path dir = fs::path(::testing::TempDir()) / "report_two_tasks";
+  fs::remove_all(dir);
+  // Two sweeps' folders, one per task, each with its `sac`.
+  const auto make = [&](const std::string& env, const std::string& folder, const std::string& name,
+                        const std::string& bsn, uint64_t seed, double level) {
+    const fs::path run = dir / folder / (name + "_seed=" + std::to_string(seed));
+    fs::create_directories(run);
+    RunConfig c;
+    c.env = env;
+    c.seed = seed;
+    c.steps = 10000;
+    c.out = run.string();
+    c.Set("bsn", bsn);
+    std::ofstream(run / "config.toml") << ToToml(c);
+    std::ofstream m(run / "metrics.csv");
+    m << "kind,step,wall_seconds,episode,return,length,eval_std,eval_min,eval_max\n";
+    for (int e = 1; e <= 2; ++e) m << "eval," << e * 5000 << ",10," << e << "," << level << ",1000,0,0,0\n";
+  };
+  for (uint64_t seed = 0; seed < 2; ++seed) {
+    make("Hopper-v2", "h", "sac", "sac", seed, 1000 + 100 * seed);
+    make("Hopper-v2", "h", "bsac3", "hopper-3p", seed, 800 + 100 * seed);
+    make("Walker2d-v2", "w", "sac", "sac", seed, 2000 + 100 * seed);
+    make("Walker2d-v2", "w", "bsac5", "walker2d-5p", seed, 2500 + 100 * seed);
+  }
+  std::ofstream(dir / "grid.toml") << R"([[comparison]]
+a = "bsac3"
+b = "sac"
+label = "BSAC-3P against SAC"
+
+[[comparison]]
+a = "bsac5"
+b = "sac"
+label = "BSAC-5P against SAC"
+
+[[comparison]]
+a = "bsac3"
+b = "bsac5"
+label = "across tasks"
+)";
+  ReportOptions o;
+  o.dirs = {(dir / "h").string(), (dir / "w").string()};
+  o.grids = {(dir / "grid.toml").string()};
+  o.out = (dir / "report").string();
+  o.budgets = {10000};
+  std::stringstream s;
+  s << std::ifstream(WriteReport(o)).rdbuf();
+  const std::string md = s.str();
+  const size_t walker = md.find("## Walker2d-v2");
+  ASSERT_NE(walker, std::string::npos) << md;
+  const std::string hopper = md.substr(0, walker), walk = md.substr(walker);
+  // Hopper: BSAC 850 against SAC 1050; Walker2d: 2550 against 2050.
+  EXPECT_NE(hopper.find("| BSAC-3P against SAC | 850 (2) against 1050 (2) | -200 |"),
+            std::string::npos)
+      << md;
+  EXPECT_EQ(hopper.find("BSAC-5P against SAC"), std::string::npos) << md;
+  EXPECT_NE(walk.find("| BSAC-5P against SAC | 2550 (2) against 2050 (2) | +500 |"),
+            std::string::npos)
+      << md;
+  EXPECT_EQ(walk.find("BSAC-3P against SAC"), std::string::npos) << md;
+  EXPECT_NE(hopper.find("| across tasks | bsac5 is a Walker2d-v2 group |"), std::string::npos) << md;
+  EXPECT_NE(walk.find("| across tasks | bsac3 is a Hopper-v2 group |"), std::string::npos) << md;
+}
+
 // Published figures are compared with ours of their kind (eval: the score; train: the training
 // average; max-eval: the best mean evaluation), seeds differing in bookkeeping settings stay
 // one group, and the report names the command that made it. Returns ramp with the evaluation
