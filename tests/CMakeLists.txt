@@ -67,3 +67,9 @@ set_tests_properties(RoomEdges PROPERTIES LABELS no_sanitizer)
 add_test(NAME PaperFigure COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/paper_figure_test.py
                                   ${PROJECT_SOURCE_DIR})
 set_tests_properties(PaperFigure PROPERTIES LABELS no_sanitizer SKIP_REGULAR_EXPRESSION "^skipped:")
+# The stratified permutation test of docs/reproduction.md (experiments/pooled_permutation.py)
+# against hand-computed p-values.
+add_test(NAME PooledPermutation COMMAND Python3::Interpreter
+                                        ${CMAKE_CURRENT_SOURCE_DIR}/pooled_permutation_test.py
+                                        ${PROJECT_SOURCE_DIR})
+set_tests_properties(PooledPermutation PROPERTIES LABELS no_sanitizer)
