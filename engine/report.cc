@@ -749,6 +749,7 @@ std::string WriteReport(const ReportOptions& o) {
     for (const auto& g : groups) {
       if (g.env == task) tg.push_back(&g);
     }
+    std::set<int64_t> tabulated;
     for (int64_t b : budgets) {
       bool any = false;
       for (const Group* g : tg) {
@@ -757,6 +758,7 @@ std::string WriteReport(const ReportOptions& o) {
         any = any || all;
       }
       if (!any) continue;
+      tabulated.insert(b);
       // Every published figure at this budget (SAC's and TD3's at 1M, say), two columns each.
       std::vector<const GridReference*> at;
       for (const auto& r : refs) {
@@ -819,6 +821,19 @@ std::string WriteReport(const ReportOptions& o) {
             return ScoresAt(g, b, v, a);
           },
           "score", true);
+    }
+    // Published figures at budgets without a table here (the 1M figures beside 300k runs): listed,
+    // so that a report of shorter runs still shows where the published runs ended.
+    std::string beyond;
+    for (const auto& r : refs) {
+      if (r.env == task && r.steps > 0 && tabulated.count(r.steps) == 0) {
+        beyond += fmt::format("| {} | {} | {} | {} |\n", Cell(r.label), r.metric, Steps(r.steps),
+                              Num(r.value));
+      }
+    }
+    if (!beyond.empty()) {
+      md += "\n### Published figures at budgets not tabulated here\n\n"
+            "| published | metric | env steps | return |\n|---|---|---|---|\n" + beyond;
     }
     md += EpisodeTables(task, tg, groups, refs, comparisons, o.episodes);
     // Pictures.

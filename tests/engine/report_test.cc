@@ -504,6 +504,18 @@ env = "Hopper-v2"
 label = "D | E"
 steps = 20000
 return = 400
+
+[[reference]]
+env = "Hopper-v2"
+label = "F at 1M"
+steps = 1000000
+return = 3300
+
+[[reference]]
+env = "Walker2d-v2"
+label = "another task's"
+steps = 1000000
+return = 4500
 )";
   ReportOptions o;
   o.dirs = {dir.string()};
@@ -529,6 +541,12 @@ return = 400
             std::string::npos)
       << md;
   EXPECT_NE(md.find("| 1000 | -200 (800) | 400 | +100 (500) |\n"), std::string::npos) << md;
+  // A figure at a budget the runs have not reached is listed, once, in its task's section only.
+  const std::string beyond = "### Published figures at budgets not tabulated here\n\n"
+                             "| published | metric | env steps | return |\n|---|---|---|---|\n"
+                             "| F at 1M | eval | 1M | 3300 |\n";
+  EXPECT_NE(md.find(beyond), std::string::npos) << md;
+  EXPECT_EQ(md.find("another task's"), std::string::npos) << md;
 }
 
 // On the paper's axis: at training episode E each seed's figure is the mean return of its
