@@ -115,14 +115,14 @@ TEST(Compare, ManySeedsAreSampledReproducibly) {
   EXPECT_EQ(Compare(a, b).p_value, c.p_value);
 }
 
-// A Hopper-v2 run folder `name` under `dir` (config.toml of `bsn`, `seed`, `steps`); returns its
+// A run folder `name` under `dir` (config.toml of `bsn`, `seed`, `steps`, `env`); returns its
 // metrics.csv, open for the test's rows.
-std::ofstream HopperRun(const fs::path& dir, const std::string& name, const std::string& bsn,
-                        uint64_t seed, int64_t steps) {
+std::ofstream TaskRun(const fs::path& dir, const std::string& name, const std::string& bsn,
+                      uint64_t seed, int64_t steps, const std::string& env = "Hopper-v2") {
   const fs::path run = dir / name;
   fs::create_directories(run);
   RunConfig c;
-  c.env = "Hopper-v2";
+  c.env = env;
   c.seed = seed;
   c.steps = steps;
   c.out = run.string();
@@ -138,7 +138,7 @@ TEST(Report, CpuHoursWhereEveryRunCountedThem) {
   fs::remove_all(dir);
   const auto make = [&](const std::string& name, const std::string& bsn, uint64_t seed,
                         const std::vector<std::string>& cpu) {
-    std::ofstream m = HopperRun(dir, name, bsn, seed, 10000);
+    std::ofstream m = TaskRun(dir, name, bsn, seed, 10000);
     m << "kind,step,wall_seconds,episode,return,length,eval_std,eval_min,eval_max,updates_per_s,"
          "env_steps_per_s" << (cpu.empty() ? "" : ",cpu_seconds") << "\n";
     for (int e = 1; e <= 2; ++e) {
@@ -180,7 +180,7 @@ TEST(Report, SyntheticRunsGiveTheirKnownMeans) {
   fs::remove_all(dir);
   const auto make = [&](const std::string& name, const std::string& bsn, uint64_t seed,
                         double level, int evals) {
-    std::ofstream m = HopperRun(dir, name, bsn, seed, 20000);
+    std::ofstream m = TaskRun(dir, name, bsn, seed, 20000);
     m << "kind,step,wall_seconds,episode,return,length,eval_std,eval_min,eval_max\n";
     for (int e = 1; e <= evals; ++e) {
       m << "train," << e * 5000 - 10 << "," << e * 10 << "," << e << "," << level / 2 << ",100,0,0,0\n";
@@ -277,7 +277,7 @@ TEST(Report, FoldersOfSeveralSweepsAreReportedTogether) {
   fs::remove_all(root);
   const auto make = [&](const fs::path& dir, const std::string& name, const std::string& bsn,
                         uint64_t seed, double level) {
-    std::ofstream m = HopperRun(dir, name, bsn, seed, 10000);
+    std::ofstream m = TaskRun(dir, name, bsn, seed, 10000);
     m << "kind,step,wall_seconds,episode,return,length,eval_std,eval_min,eval_max\n";
     for (int e = 1; e <= 2; ++e) m << "eval," << e * 5000 << ",10," << e << "," << level << ",1000,0,0,0\n";
   };
@@ -391,16 +391,7 @@ TEST(Report, ComparisonsBelongToTheTaskHoldingBothGroups) {
   // Two sweeps' folders, one per task, each with its `sac`.
   const auto make = [&](const std::string& env, const std::string& folder, const std::string& name,
                         const std::string& bsn, uint64_t seed, double level) {
-    const fs::path run = dir / folder / (name + "_seed=" + std::to_string(seed));
-    fs::create_directories(run);
-    RunConfig c;
-    c.env = env;
-    c.seed = seed;
-    c.steps = 10000;
-    c.out = run.string();
-    c.Set("bsn", bsn);
-    std::ofstream(run / "config.toml") << ToToml(c);
-    std::ofstream m(run / "metrics.csv");
+    std::ofstream m = TaskRun(dir / folder, name + "_seed=" + std::to_string(seed), bsn, seed, 10000, env);
     m << "kind,step,wall_seconds,episode,return,length,eval_std,eval_min,eval_max\n";
     for (int e = 1; e <= 2; ++e) m << "eval," << e * 5000 << ",10," << e << "," << level << ",1000,0,0,0\n";
   };
