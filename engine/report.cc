@@ -283,6 +283,13 @@ std::string ComparisonTable(const std::vector<GridComparison>& specs,
                             const std::string& budget, const SeedValues& values,
                             const std::string& what, bool with_auc) {
   const std::string auc_cell = with_auc ? " |" : "";
+  // Whether `name` names a group of `env` (by its label, or the label it had before groups
+  // that shared it were told apart).
+  const auto in_task = [&](const std::string& name, const std::string& env) {
+    return std::any_of(groups.begin(), groups.end(), [&](const Group& g) {
+      return g.env == env && (g.label == name || BaseLabel(g) == name);
+    });
+  };
   std::string rows;
   for (const GridComparison& spec : specs) {
     const Group* side[2] = {nullptr, nullptr};
@@ -309,13 +316,10 @@ std::string ComparisonTable(const std::vector<GridComparison>& specs,
     }
     // Names shared by several tasks' groups (paper_bsn=sac of Hopper and of Walker2d): a
     // comparison whose two sides are both groups of another task only, belongs to that task.
-    const auto in_task = [&](const std::string& name, const std::string& env) {
-      return std::any_of(groups.begin(), groups.end(), [&](const Group& g) {
-        return g.env == env && (g.label == name || BaseLabel(g) == name);
-      });
-    };
-    if (!(in_task(spec.a, task) && in_task(spec.b, task)) &&
-        std::any_of(groups.begin(), groups.end(), [&](const Group& g) {
+    // (The lookup above finds a side in this task whenever it has one.)
+    const bool here = side[0] != nullptr && side[0]->env == task && side[1] != nullptr &&
+                      side[1]->env == task;
+    if (!here && std::any_of(groups.begin(), groups.end(), [&](const Group& g) {
           return g.env != task && in_task(spec.a, g.env) && in_task(spec.b, g.env);
         })) {
       continue;
@@ -625,10 +629,10 @@ std::string WriteReport(const ReportOptions& o) {
       runs.push_back(std::move(r));
     }
   }
+  const std::string none_in = fmt::format("{} {} no run folders", fmt::join(empty, ", "),
+                                          empty.size() == 1 ? "holds" : "hold");
   if (runs.empty()) {
-    throw std::runtime_error(fmt::format("{} {} no run folders (folders with config.toml and "
-                                         "metrics.csv)",
-                                         fmt::join(empty, ", "), empty.size() == 1 ? "holds" : "hold"));
+    throw std::runtime_error(none_in + " (folders with config.toml and metrics.csv)");
   }
   std::vector<GridReference> refs;
   std::vector<GridComparison> comparisons;
@@ -901,10 +905,7 @@ std::string WriteReport(const ReportOptions& o) {
   if (!unmatched.empty()) {
     md += "\n## Comparisons that match no group here\n\n" + unmatched;
   }
-  if (!empty.empty()) {
-    md += fmt::format("\n{} {} no run folders yet.\n", fmt::join(empty, ", "),
-                      empty.size() == 1 ? "holds" : "hold");
-  }
+  if (!empty.empty()) md += "\n" + none_in + " yet.\n";
   md += "\n## Runs\n\nRan on: the CPU, kernel set / OpenBLAS core and commit of each start and "
         "resume (the run's sessions.toml); runs under other kernels are equally valid seeds, not "
         "bit-identical ones, and their wall hours are not comparable.\n\n"
