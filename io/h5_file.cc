@@ -426,6 +426,26 @@ DType H5File::DatasetType(const std::string& path) const {
                 DescribeType(type.get()) + ", which this program does not read");
 }
 
+namespace {
+
+// HDF5 allocates what a chunk's index entry says the chunk stores before reading it, so one
+// damaged size field asks for gigabytes (found by fuzz_rollout). No dataset stores more bytes
+// than its file holds. Returns the stored bytes.
+double CheckStoredSize(hid_t file, hid_t ds, const std::string& file_path,
+                       const std::string& path) {
+  hsize_t file_size = 0;
+  if (H5Fget_filesize(file, &file_size) < 0) file_size = 0;
+  const hsize_t stored = H5Dget_storage_size(ds);
+  if (file_size > 0 && stored > file_size) {
+    throw H5Error("dataset '" + ForHdf5(path) + "' in " + file_path + " claims to store " +
+                  std::to_string(stored) + " bytes in a file of " + std::to_string(file_size) +
+                  " (a damaged chunk index; the file is not usable)");
+  }
+  return static_cast<double>(stored);
+}
+
+}  // namespace
+
 void H5File::CheckReadable(const std::string& path, DType type, const Shape& expected) const {
   if (!IsDataset(path)) BSAC_H5_FAIL("missing dataset", path);
   Handle ds(H5Dopen2(id_, ForHdf5(path).c_str(), H5P_DEFAULT));
@@ -442,7 +462,7 @@ void H5File::CheckReadable(const std::string& path, DType type, const Shape& exp
                   DescribeType(file_type.get()) + ", expected " + ToString(type));
   }
   const double bytes = static_cast<double>(Count(shape)) * static_cast<double>(ElementSize(type));
-  const double stored = static_cast<double>(H5Dget_storage_size(ds.get()));
+  const double stored = CheckStoredSize(id_, ds.get(), path_, path);
   constexpr double kMaxRatio = 1100, kSmall = 1 << 20;  // deflate expands at most 1032x
   if (bytes > kSmall && bytes > kMaxRatio * stored) {
     throw H5Error("dataset '" + ForHdf5(path) + "' in " + path_ + " claims " +
@@ -523,6 +543,7 @@ void H5File::ReadRows(const std::string& path, DType type, void* out, int64_t fi
                   ") are outside dataset '" + ForHdf5(path) + "' of shape " + ToString(shape) +
                   " in " + path_);
   }
+  CheckStoredSize(id_, ds.get(), path_, path);
   Handle mem = SelectRows(space.get(), first_row, rows);
   if (H5Dread(ds.get(), MemType(type), mem.get(), space.get(), H5P_DEFAULT, out) < 0) {
     BSAC_H5_FAIL("cannot read rows of (damaged data?)", path);

@@ -1,10 +1,13 @@
 #include "io/h5_file.h"
 
 #include <gtest/gtest.h>
+#include <hdf5.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <cstdint>
+#include <cstring>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -153,6 +156,56 @@ TEST_F(H5FileTest, RowBlocksAndExtendableDatasets) {
   file.ReadRows("fixed", DType::kFloat64, mid.data(), 5, 2);
   for (int i = 0; i < 6; ++i) EXPECT_EQ(mid[i], 15 + i);
   EXPECT_EQ(file.Read<int64_t>("grow", {5}), (std::vector<int64_t>{0, 1, 2, 3, 4}));
+}
+
+// Found by fuzz_rollout: one damaged byte in a chunk's size field of the chunk index made HDF5
+// allocate 4 GB when the dataset was read. The size field is found in the file's bytes from
+// where HDF5 says the chunk lies, as the key of its version-1 B-tree entry: size (4 bytes),
+// filter mask (4), rank + 1 offsets (8 each, all 0 for the first chunk), then the address.
+TEST_F(H5FileTest, DamagedChunkSizeIsRefusedBeforeReading) {
+  const std::string path = Path("chunked.h5");
+  {
+    H5File file = H5File::Create(path);
+    file.CreateDataset("reward", DType::kFloat64, {0, 2},
+                       {.chunk_rows = 64, .deflate = 4, .extendable = true});
+    std::vector<double> rows(50 * 2);
+    for (size_t i = 0; i < rows.size(); ++i) rows[i] = 0.25 * static_cast<double>(i);
+    file.WriteRows("reward", DType::kFloat64, rows.data(), 0, 50);
+  }
+  haddr_t address = 0;
+  hsize_t stored = 0;
+  unsigned mask = 0;
+  {
+    const hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+    const hid_t ds = H5Dopen2(f, "/reward", H5P_DEFAULT);
+    const hid_t space = H5Dget_space(ds);
+    hsize_t offset[2];
+    const herr_t found = H5Dget_chunk_info(ds, space, 0, offset, &mask, &address, &stored);
+    H5Sclose(space);
+    H5Dclose(ds);
+    H5Fclose(f);
+    ASSERT_GE(found, 0);
+  }
+  std::string key(4 + 4 + 3 * 8 + 8, '\0');
+  const uint32_t size32 = static_cast<uint32_t>(stored);
+  const uint64_t address64 = address;
+  std::memcpy(key.data(), &size32, 4);
+  std::memcpy(key.data() + 4, &mask, 4);
+  std::memcpy(key.data() + 32, &address64, 8);
+  std::string bytes = ReadBytes(path);
+  const size_t at = bytes.find(key);
+  ASSERT_NE(at, std::string::npos) << "no chunk key for " << stored << " bytes at " << address;
+  ASSERT_EQ(bytes.find(key, at + 1), std::string::npos);
+  const uint32_t forged = 0xfc0009a4;
+  std::memcpy(bytes.data() + at, &forged, 4);
+  std::ofstream(path, std::ios::binary | std::ios::trunc) << bytes;
+
+  H5File file = H5File::Open(path);
+  ExpectError([&] { file.Read<double>("reward", {50, 2}); },
+              {"'/reward'", "claims to store 4227860900 bytes", "damaged chunk index"});
+  std::vector<double> two(4);
+  ExpectError([&] { file.ReadRows("reward", DType::kFloat64, two.data(), 10, 2); },
+              {"'/reward'", "claims to store 4227860900 bytes"});
 }
 
 TEST_F(H5FileTest, SameContentsGiveTheSameBytes) {
