@@ -434,9 +434,8 @@ namespace {
 double CheckStoredSize(hid_t file, hid_t ds, const std::string& file_path,
                        const std::string& path) {
   hsize_t file_size = 0;
-  if (H5Fget_filesize(file, &file_size) < 0) file_size = 0;
   const hsize_t stored = H5Dget_storage_size(ds);
-  if (file_size > 0 && stored > file_size) {
+  if (H5Fget_filesize(file, &file_size) >= 0 && stored > file_size) {
     throw H5Error("dataset '" + ForHdf5(path) + "' in " + file_path + " claims to store " +
                   std::to_string(stored) + " bytes in a file of " + std::to_string(file_size) +
                   " (a damaged chunk index; the file is not usable)");
