@@ -17,13 +17,17 @@ mkdir -p "$root" && root=$(realpath "$root") || exit 2
 cd "$(dirname "$0")/.." || exit 2
 echo $$ > "$root/campaign.pid"
 # Each entry: a grid of experiments/, then optionally --runs patterns (docs/sweep.md) for a part
-# of it. Item 3's TD3 diagnostics (paper-era-episode, the one-setting ablations' seeds 1-2:
-# which TD3 setting explains the gap to the TD3 paper, answered in docs/results.md by single
-# seeds) come last, after the items that bear on BSAC against SAC.
+# of it. After items 4 and 5, item 4's grids under our defaults, SAC's runs first: they say
+# whether our SAC reaches the published 1M figures, which the paper's protocol (a fixed
+# temperature) does not test. Item 3's TD3 diagnostics (paper-era-episode, the one-setting
+# ablations' seeds 1-2: which TD3 setting explains the gap to the TD3 paper, answered in
+# docs/results.md by single seeds) come last.
 items=(
   "structure-300k" "structure-hopper-300k" "baselines-300k dag*"  # item 3
   "walker2d-1m" "hopper-1m"                                       # item 4
   "humanoid-300k"                                                 # item 5
+  "walker2d-1m-modern *bsn=sac_*" "hopper-1m-modern *bsn=sac_*"   # item 4, our defaults
+  "walker2d-1m-modern" "hopper-1m-modern"
   "baselines-300k"                                                # item 3's diagnostics
 )
 # SIGTERM (the kill above), or SIGINT where the script was not started in the background of
