@@ -231,6 +231,9 @@ int RunCli(int argc, const char* const* argv, const vecenv::MujocoVersion& mujoc
                      "training episodes at which to tabulate the training-episode average (the "
                      "paper's axis), besides those of the grid's published figures")
       ->check(CLI::PositiveNumber);
+  report->add_flag("--partial", report_options.partial,
+                   "summarise a group with seeds short of a budget over those that reached it "
+                   "(its seeds column says how many), to look at a grid still running");
 
   CLI::App* plot = app.add_subcommand("plot", "Draw the learning curves of runs on one picture");
   std::vector<std::string> plot_runs;

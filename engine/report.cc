@@ -125,18 +125,18 @@ struct Group {
 // The run names without the seed: the label before groups that shared it were told apart.
 std::string BaseLabel(const Group& g) { return WithoutSeed(g.runs.front()->name); }
 
-// The best mean over seeds of the evaluations at steps <= b that every seed has: the TD3
-// paper's "max average return".
-double MaxMeanEval(const Group& g, int64_t b) {
+// The best mean over the seeds `runs` of the evaluations at steps <= b that every one of them
+// has: the TD3 paper's "max average return".
+double MaxMeanEval(const std::vector<const Run*>& runs, int64_t b) {
   std::map<double, std::vector<double>> at;
-  for (const Run* r : g.runs) {
+  for (const Run* r : runs) {
     for (size_t i = 0; i < r->eval_step.size() && r->eval_step[i] <= b; ++i) {
       at[r->eval_step[i]].push_back(r->eval_return[i]);
     }
   }
   double best = NAN;
   for (const auto& [x, values] : at) {
-    if (values.size() != g.runs.size()) continue;
+    if (values.size() != runs.size()) continue;
     double m = 0;
     for (double v : values) m += v / values.size();
     if (!(m <= best)) best = m;
@@ -241,14 +241,45 @@ std::string FileSafe(const std::string& s) {
   return out;
 }
 
+// Whether a group with `reached` of its n seeds at a budget has figures there: every seed, or
+// with --partial (ReportOptions::partial) at least one.
+bool Counted(size_t reached, size_t n, bool partial) {
+  return reached == n || (partial && reached > 0);
+}
+
+// The seeds cell: "3", or "2 of 3" where some seeds are short of the budget (--partial).
+std::string SeedsCell(size_t reached, size_t n) {
+  return reached == n ? std::to_string(n) : fmt::format("{} of {}", reached, n);
+}
+
+// The seeds of a group that reached env step b.
+std::vector<const Run*> AtStep(const Group& g, int64_t b) {
+  std::vector<const Run*> runs;
+  for (const Run* r : g.runs) {
+    if (r->last_eval_step() >= static_cast<double>(b)) runs.push_back(r);
+  }
+  return runs;
+}
+
+// The seeds of a group that finished training episode e.
+std::vector<const Run*> AtEpisode(const Group& g, size_t e) {
+  std::vector<const Run*> runs;
+  for (const Run* r : g.runs) {
+    if (r->train_return.size() >= e) runs.push_back(r);
+  }
+  return runs;
+}
+
 // Each seed's value of a group at one budget, and its AUC where the axis has one (else none);
-// false unless every seed reached the budget.
+// false where the group has no figures there (Counted).
 using SeedValues = std::function<bool(const Group&, std::vector<double>*, std::vector<double>*)>;
 
 // Each seed's score and AUC at env step b.
-bool ScoresAt(const Group& g, int64_t b, std::vector<double>* scores, std::vector<double>* aucs) {
-  for (const Run* r : g.runs) {
-    if (r->last_eval_step() < static_cast<double>(b)) return false;
+bool ScoresAt(const Group& g, int64_t b, bool partial, std::vector<double>* scores,
+              std::vector<double>* aucs) {
+  const std::vector<const Run*> runs = AtStep(g, b);
+  if (!Counted(runs.size(), g.runs.size(), partial)) return false;
+  for (const Run* r : runs) {
     scores->push_back(ScoreAt(r->eval_step, r->eval_return, b));
     aucs->push_back(AreaUnderCurve(r->eval_step, r->eval_return, b));
   }
@@ -256,11 +287,11 @@ bool ScoresAt(const Group& g, int64_t b, std::vector<double>* scores, std::vecto
 }
 
 // Each seed's training-episode average at episode e (no AUC).
-bool TrainAveragesAt(const Group& g, size_t e, std::vector<double>* values, std::vector<double>*) {
-  for (const Run* r : g.runs) {
-    if (r->train_return.size() < e) return false;
-    values->push_back(TrainAverageAtEpisode(*r, e));
-  }
+bool TrainAveragesAt(const Group& g, size_t e, bool partial, std::vector<double>* values,
+                     std::vector<double>*) {
+  const std::vector<const Run*> runs = AtEpisode(g, e);
+  if (!Counted(runs.size(), g.runs.size(), partial)) return false;
+  for (const Run* r : runs) values->push_back(TrainAverageAtEpisode(*r, e));
   return true;
 }
 
@@ -281,7 +312,7 @@ std::string PValue(double p) {
 std::string ComparisonTable(const std::vector<GridComparison>& specs,
                             const std::vector<Group>& groups, const std::string& task,
                             const std::string& budget, const SeedValues& values,
-                            const std::string& what, bool with_auc) {
+                            const std::string& what, bool with_auc, bool partial) {
   const std::string auc_cell = with_auc ? " |" : "";
   // Whether `name` names a group of `env` (by its label, or the label it had before groups
   // that shared it were told apart).
@@ -337,8 +368,8 @@ std::string ComparisonTable(const std::vector<GridComparison>& specs,
     std::vector<double> score[2], auc[2];
     for (int i = 0; i < 2 && why.empty(); ++i) {
       if (!values(*side[i], &score[i], &auc[i])) {
-        why += fmt::format("{}{} has seeds short of {}", why.empty() ? "" : "; ",
-                           i == 0 ? spec.a : spec.b, budget);
+        why += fmt::format("{}{} {} {}", why.empty() ? "" : "; ", i == 0 ? spec.a : spec.b,
+                           partial ? "has no seed at" : "has seeds short of", budget);
       }
     }
     if (!why.empty()) {
@@ -378,7 +409,7 @@ std::string StatsCells(const SeedStats& s) {
 std::string EpisodeTables(const std::string& task, const std::vector<const Group*>& tg,
                           const std::vector<Group>& groups, const std::vector<GridReference>& refs,
                           const std::vector<GridComparison>& comparisons,
-                          const std::vector<int64_t>& episodes) {
+                          const std::vector<int64_t>& episodes, bool partial) {
   std::set<int64_t> budgets(episodes.begin(), episodes.end());
   for (const auto& r : refs) {
     if (r.env == task && r.episodes > 0) budgets.insert(r.episodes);
@@ -390,21 +421,22 @@ std::string EpisodeTables(const std::string& task, const std::vector<const Group
     bool any = false;
     for (const Group* g : tg) {
       std::vector<double> values, steps;
-      if (!TrainAveragesAt(*g, e, &values, nullptr)) {
-        size_t reached = 0;
-        for (const Run* r : g->runs) reached += r->train_return.size() >= e;
+      const std::vector<const Run*> reached = AtEpisode(*g, e);
+      if (!TrainAveragesAt(*g, e, partial, &values, nullptr)) {
         rows += fmt::format("| {} | {} | incomplete: {} of {} seeds reached episode {} | | | | |\n",
-                            g->label, g->runs.size(), reached, g->runs.size(), e);
+                            g->label, g->runs.size(), reached.size(), g->runs.size(), e);
         continue;
       }
       any = true;
-      for (const Run* r : g->runs) steps.push_back(r->train_episode_step[e - 1]);
+      for (const Run* r : reached) steps.push_back(r->train_episode_step[e - 1]);
       const SeedStats s = Summarize(values);
-      rows += fmt::format("| {} | {} | {} | {} |\n", g->label, s.n, StatsCells(s),
+      rows += fmt::format("| {} | {} | {} | {} |\n", g->label,
+                          SeedsCell(reached.size(), g->runs.size()), StatsCells(s),
                           Num(Summarize(steps).mean));
     }
     if (!any) {
-      md += fmt::format("\nNo group has every seed at training episode {} yet.\n", e);
+      md += fmt::format("\nNo group has {} seed at training episode {} yet.\n",
+                        partial ? "a" : "every", e);
       continue;
     }
     for (const auto& r : refs) {
@@ -418,10 +450,10 @@ std::string EpisodeTables(const std::string& task, const std::vector<const Group
           rows;
     md += ComparisonTable(
         comparisons, groups, task, fmt::format("episode {}", e),
-        [e](const Group& g, std::vector<double>* v, std::vector<double>* a) {
-          return TrainAveragesAt(g, e, v, a);
+        [e, partial](const Group& g, std::vector<double>* v, std::vector<double>* a) {
+          return TrainAveragesAt(g, e, partial, v, a);
         },
-        "training-episode average", false);
+        "training-episode average", false, partial);
   }
   return md;
 }
@@ -555,6 +587,7 @@ std::string ReportCommand(const ReportOptions& o) {
     cmd += " --episodes";
     for (int64_t e : o.episodes) cmd += fmt::format(" {}", e);
   }
+  if (o.partial) cmd += " --partial";
   return cmd;
 }
 
@@ -733,8 +766,15 @@ std::string WriteReport(const ReportOptions& o) {
         "wall hours per run, CPU hours per run (the training loop's CPU time, every thread: the "
         "compute a run cost, which a paused or crowded run's wall time overstates; '-' where an "
         "engine before it ran part of a run) and env steps per CPU second (per wall second where "
-        "the CPU time is missing, marked 'wall'). A group shows figures at a budget only "
-        "when every seed reached it; otherwise it says how many did. A published figure is "
+        "the CPU time is missing, marked 'wall'). " +
+        std::string(o.partial
+                        ? "Made with `--partial`: a group with seeds short of a budget is "
+                          "summarised over those that reached it, and its seeds column says how "
+                          "many of how many (comparisons likewise): figures of the runs so far, "
+                          "not yet the grid's. "
+                        : "A group shows figures at a budget only when every seed reached it; "
+                          "otherwise it says how many did. ") +
+        "A published figure is "
         "compared with ours of the same kind: `eval` with the score, `train` with the "
         "training-episode average, `max-eval` (the best evaluation of the mean curve, as the "
         "TD3 paper's table) with the best mean over seeds of our evaluations up to the "
@@ -757,9 +797,7 @@ std::string WriteReport(const ReportOptions& o) {
     for (int64_t b : budgets) {
       bool any = false;
       for (const Group* g : tg) {
-        bool all = true;
-        for (const Run* r : g->runs) all = all && r->last_eval_step() >= static_cast<double>(b);
-        any = any || all;
+        any = any || Counted(AtStep(*g, b).size(), g->runs.size(), o.partial);
       }
       if (!any) continue;
       tabulated.insert(b);
@@ -781,19 +819,18 @@ std::string WriteReport(const ReportOptions& o) {
       md += "\n" + rule + "\n";
       for (const Group* g : tg) {
         std::vector<double> scores, aucs, trains, walls, cpus;
-        int reached = 0;
-        for (const Run* r : g->runs) {
-          if (r->last_eval_step() < static_cast<double>(b)) continue;
-          ++reached;
+        const std::vector<const Run*> reached = AtStep(*g, b);
+        for (const Run* r : reached) {
           scores.push_back(ScoreAt(r->eval_step, r->eval_return, b));
           aucs.push_back(AreaUnderCurve(r->eval_step, r->eval_return, b));
           trains.push_back(TrainAverageAt(*r, b));
           walls.push_back(At(*r, r->row_wall, b, 0.0));
           cpus.push_back(At(*r, r->row_cpu, b, NAN));  // NaN in files without cpu_seconds
         }
-        if (reached < static_cast<int>(g->runs.size())) {
+        if (!Counted(reached.size(), g->runs.size(), o.partial)) {
           md += fmt::format("| {} | {} | incomplete: {} of {} seeds reached {} | | | | | | | | |{}\n",
-                            g->label, g->runs.size(), reached, g->runs.size(), Steps(b), empty);
+                            g->label, g->runs.size(), reached.size(), g->runs.size(), Steps(b),
+                            empty);
           continue;
         }
         const SeedStats s = Summarize(scores);
@@ -809,11 +846,12 @@ std::string WriteReport(const ReportOptions& o) {
         const std::string rate = std::isfinite(cpu)
                                      ? fmt::format("{:.0f}", cpu > 0 ? steps / cpu : 0.0)
                                      : fmt::format("{:.0f} wall", wall > 0 ? steps / wall : 0.0);
-        md += fmt::format("| {} | {} | {} | {} | {} | {:.2f} | {} | {} |", g->label, s.n,
-                          StatsCells(s), Num(auc), Num(train), wall / 3600, Hours(cpu), rate);
+        md += fmt::format("| {} | {} | {} | {} | {} | {:.2f} | {} | {} |", g->label,
+                          SeedsCell(reached.size(), g->runs.size()), StatsCells(s), Num(auc),
+                          Num(train), wall / 3600, Hours(cpu), rate);
         for (const GridReference* ref : at) {
           const double ours = ref->metric == "train"      ? train
-                              : ref->metric == "max-eval" ? MaxMeanEval(*g, b)
+                              : ref->metric == "max-eval" ? MaxMeanEval(reached, b)
                                                           : s.mean;
           md += fmt::format(" {} | {:+.0f} ({}) |", Num(ref->value), ours - ref->value, Num(ours));
         }
@@ -821,10 +859,10 @@ std::string WriteReport(const ReportOptions& o) {
       }
       md += ComparisonTable(
           comparisons, groups, task, Steps(b),
-          [b](const Group& g, std::vector<double>* v, std::vector<double>* a) {
-            return ScoresAt(g, b, v, a);
+          [b, &o](const Group& g, std::vector<double>* v, std::vector<double>* a) {
+            return ScoresAt(g, b, o.partial, v, a);
           },
-          "score", true);
+          "score", true, o.partial);
     }
     // Published figures at budgets without a table here (the 1M figures beside 300k runs): listed,
     // so that a report of shorter runs still shows where the published runs ended.
@@ -839,7 +877,7 @@ std::string WriteReport(const ReportOptions& o) {
       md += "\n### Published figures at budgets not tabulated here\n\n"
             "| published | metric | env steps | return |\n|---|---|---|---|\n" + beyond;
     }
-    md += EpisodeTables(task, tg, groups, refs, comparisons, o.episodes);
+    md += EpisodeTables(task, tg, groups, refs, comparisons, o.episodes, o.partial);
     // Pictures.
     std::vector<Band> eval, train;
     for (const Group* g : tg) {

@@ -74,6 +74,10 @@ struct ReportOptions {
   // Files of [[reference]] and [[comparison]] tables (grid files); empty: each DIR/grid.toml
   // there is. A reference or comparison given by several of them counts once.
   std::vector<std::string> grids;
+  // A group with seeds short of a budget is summarised over the seeds that reached it (at least
+  // one), its seeds column saying how many of how many, and so are the comparisons: a look at a
+  // grid still running. Off: such a group says it is incomplete.
+  bool partial = false;
 };
 // The command that makes this report again, for its "Made by" line.
 std::string ReportCommand(const ReportOptions& options);

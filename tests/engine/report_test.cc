@@ -251,6 +251,33 @@ b = "td3"
       << cmp;
   EXPECT_NE(cmp.find("| bsac against td3 | no runs of td3 yet |"), std::string::npos) << cmp;
 
+  // --partial: a look at the grid while it runs. At 20k BSAC is the one seed that got there
+  // (500), and the comparison sets it against SAC's two: of the 3 relabelings of {500} against
+  // {1000, 2000} (differences -1000, -250, +1250) two reach |1000|: p = 2/3. At training
+  // episode 3 (returns level / 2), bsac-s1 has 2 episodes: BSAC is its seed 0's 250, reached at
+  // step 14990; without --partial that row is incomplete.
+  o.episodes = {3};
+  std::stringstream whole;
+  whole << std::ifstream(WriteReport(o)).rdbuf();
+  EXPECT_NE(whole.str().find("| bsac | 2 | incomplete: 1 of 2 seeds reached episode 3 |"),
+            std::string::npos)
+      << whole.str();
+  o.partial = true;
+  std::stringstream part;
+  part << std::ifstream(WriteReport(o)).rdbuf();
+  const std::string pm = part.str();
+  EXPECT_NE(pm.find("--episodes 3 --partial`"), std::string::npos) << pm;
+  EXPECT_NE(pm.find("| sac | 2 | 1500 | 500 |"), std::string::npos) << pm;
+  EXPECT_NE(pm.find("| bsac | 1 of 2 | 500 | - | - | 500 |"), std::string::npos) << pm;
+  EXPECT_NE(pm.find("| BSAC against SAC | 500 (1) against 1500 (2) | -1000 | - | 0.00 | "
+                    "0.67 (3 splits) |"),
+            std::string::npos)
+      << pm;
+  EXPECT_NE(pm.find("| bsac | 1 of 2 | 250 | - | - | 250 | 14990 |"), std::string::npos) << pm;
+  EXPECT_EQ(pm.find("incomplete"), std::string::npos) << pm;
+  o.partial = false;
+  o.episodes.clear();
+
   // --grid takes the tables from another file (a source grid), over DIR/grid.toml.
   const fs::path other = fs::path(::testing::TempDir()) / "report_synthetic_grid.toml";
   std::ofstream(other) << "[[comparison]]\na = \"sac\"\nb = \"bsac\"\nlabel = \"from --grid\"\n"
