@@ -165,6 +165,15 @@ std::vector<MetricRow> ReadMetricRows(const std::string& path) {
   return rows;
 }
 
+double RecentStepRate(const std::vector<MetricRow>& rows, double window) {
+  if (rows.size() < 2) return NAN;
+  const MetricRow& last = rows.back();
+  size_t first = rows.size() - 1;
+  while (first > 0 && rows[first].step > last.step - window) --first;
+  const double steps = last.step - rows[first].step, wall = last.wall - rows[first].wall;
+  return steps > 0 && wall > 0 ? steps / wall : NAN;
+}
+
 void ReadMetrics(const std::string& path, Curve* eval, Curve* train) {
   for (const MetricRow& r : ReadMetricRows(path)) {
     Curve* c = r.kind == "eval" ? eval : r.kind == "train" ? train : nullptr;

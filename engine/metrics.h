@@ -75,6 +75,11 @@ struct MetricRow {
 // Throws std::runtime_error naming the file when it cannot be read or lacks the header.
 std::vector<MetricRow> ReadMetricRows(const std::string& path);
 
+// A run's recent pace from its rows (ReadMetricRows): env steps per wall second from the first
+// row at or before `window` env steps before the last to the last (all rows if they span less).
+// NaN where that stretch covers no steps or no wall time (fewer than two rows).
+double RecentStepRate(const std::vector<MetricRow>& rows, double window);
+
 // Parsed columns of a metrics.csv, for plots: rows of one kind, as (step, value).
 struct Curve {
   std::vector<double> step, value;

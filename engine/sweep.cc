@@ -15,6 +15,7 @@
 #include <chrono>
 #include <cstring>
 #include <climits>
+#include <cmath>
 #include <cstdlib>
 #include <memory>
 #include <cstdio>
@@ -421,6 +422,13 @@ State StateOf(const RunFiles& f, const GridRun& r, int64_t* step) {
   return *step >= 0 ? State::kInterrupted : State::kPending;
 }
 
+// A time estimate in words: "under a minute", "25 min", "3.8 h".
+std::string Duration(double seconds) {
+  if (seconds < 60) return "under a minute";
+  if (seconds < 3600) return fmt::format("{:.0f} min", seconds / 60);
+  return fmt::format("{:.1f} h", seconds / 3600);
+}
+
 std::string LastLines(const fs::path& log, size_t count) {
   std::ifstream in(log);
   std::vector<std::string> lines;
@@ -692,6 +700,27 @@ int RunSweepRanked(const SweepOptions& o, std::ostream& out, std::ostream& err, 
       out << (o.shard_count > 1 ? " by --runs" : fmt::format(", {} selected by --runs", mine.size()));
     }
     out << "\n";
+    // Time estimates: a started run's from its recent pace, a pending one's from the finished
+    // runs of its group (the runs that differ from it only in the seed): their wall seconds
+    // per env step.
+    const auto rows_of = [&](const GridRun& r) {
+      try {
+        return ReadMetricRows((FilesOf(o.out, r).folder / "metrics.csv").string());
+      } catch (const std::exception&) {
+        return std::vector<MetricRow>{};  // none yet, or unreadable: no estimate
+      }
+    };
+    std::map<std::string, std::vector<double>> group_pace;
+    for (const GridRun& r : grid.runs) {
+      int64_t step = -1;
+      if (StateOf(FilesOf(o.out, r), r, &step) != State::kDone) continue;
+      const std::vector<MetricRow> rows = rows_of(r);
+      if (!rows.empty() && rows.back().step > 0 && rows.back().wall > 0) {
+        group_pace[WithoutSeed(r.name)].push_back(rows.back().wall / rows.back().step);
+      }
+    }
+    double to_go = 0;  // seconds, over the listed runs with an estimate
+    int estimated = 0, unknown = 0;
     for (const GridRun* r : mine) {
       int64_t step = -1;
       const RunFiles f = FilesOf(o.out, *r);
@@ -699,12 +728,42 @@ int RunSweepRanked(const SweepOptions& o, std::ostream& out, std::ostream& err, 
       std::string what = Name(s);
       int64_t planned = -1;
       const std::string differs = SettingsDiffer(f.folder, r->config, &planned);
+      std::string estimate;
       if (s == State::kInterrupted && planned >= 0 && planned < r->config.steps &&
           step >= planned) {
         what = fmt::format("done at step {}; the grid extends it to {}", step, r->config.steps);
       } else if (s == State::kInterrupted || s == State::kRunning) {
         what += fmt::format(" at step {} of {}", std::max<int64_t>(step, 0), r->config.steps);
+        const std::vector<MetricRow> rows = rows_of(*r);
+        const double rate = RecentStepRate(rows, 50000);
+        if (std::isfinite(rate)) {
+          // A running run is at its newest row; an interrupted one resumes from its checkpoint.
+          const double at = s == State::kRunning ? std::max(rows.back().step, double(step))
+                                                 : double(std::max<int64_t>(step, 0));
+          const double seconds = std::max(0.0, double(r->config.steps) - at) / rate;
+          estimate = fmt::format(" ({:.0f} env steps/s {}: about {} to go)", rate,
+                                 s == State::kRunning ? "lately" : "when it stopped",
+                                 Duration(seconds));
+          to_go += seconds;
+          ++estimated;
+        } else {
+          ++unknown;
+        }
+      } else if (s == State::kPending) {
+        const auto pace = group_pace.find(WithoutSeed(r->name));
+        if (pace != group_pace.end()) {
+          double per_step = 0;
+          for (double p : pace->second) per_step += p / pace->second.size();
+          const double seconds = per_step * double(r->config.steps);
+          estimate = fmt::format(" (about {}, as its group's finished runs took)",
+                                 Duration(seconds));
+          to_go += seconds;
+          ++estimated;
+        } else {
+          ++unknown;
+        }
       }
+      what += estimate;
       if (!differs.empty()) what = "its folder holds other settings: " + differs;
       if (s == State::kPending && !o.recorded.empty()) {
         std::string why_not;
@@ -721,6 +780,18 @@ int RunSweepRanked(const SweepOptions& o, std::ostream& out, std::ostream& err, 
         what += ": " + first;
       }
       out << fmt::format("  {:<60} {}\n", r->name, what);
+    }
+    if (estimated > 0 || unknown > 0) {
+      out << fmt::format("about {} to go over {} run{}, run after run", Duration(to_go),
+                         estimated, estimated == 1 ? "" : "s");
+      if (o.jobs > 1) {
+        out << fmt::format(" ({} at once: about {})", o.jobs, Duration(to_go / o.jobs));
+      }
+      if (unknown > 0) {
+        out << fmt::format("; {} more without an estimate (not yet evaluated, or no finished run "
+                           "of their group)", unknown);
+      }
+      out << "\n";
     }
     return 0;
   }

@@ -143,6 +143,22 @@ TEST(MetricsFile, ReadingKeepsTheResumedSessionsRowsOnly) {
   EXPECT_EQ(eval.value, (std::vector<double>{98}));
 }
 
+// The recent pace: from the first row at or before the window's start to the last. Rows at
+// steps 0, 1000, ..., 5000 with wall seconds 0, 10, 20, 30, 60, 80: over the last 2000 steps
+// (3000 to 5000) 2000 / 50 = 40 steps/s; a window of 2500 starts at step 2000 (3000 / 60); one
+// wider than the rows takes them all (5000 / 80).
+TEST(RecentStepRate, StepsPerWallSecondOverTheNewestWindow) {
+  std::vector<MetricRow> rows;
+  const double wall[] = {0, 10, 20, 30, 60, 80};
+  for (int i = 0; i < 6; ++i) rows.push_back({"train", 1000.0 * i, wall[i], 0, 0});
+  EXPECT_DOUBLE_EQ(RecentStepRate(rows, 2000), 40.0);
+  EXPECT_DOUBLE_EQ(RecentStepRate(rows, 2500), 50.0);
+  EXPECT_DOUBLE_EQ(RecentStepRate(rows, 1e9), 62.5);
+  // One row, or rows that cover no wall time, give no pace.
+  EXPECT_TRUE(std::isnan(RecentStepRate({rows[0]}, 2000)));
+  EXPECT_TRUE(std::isnan(RecentStepRate({rows[2], {"eval", 2000, 20, 0, 0}}, 2000)));
+}
+
 // A fresh folder of its own under the test temporary directory.
 std::filesystem::path FreshFolder(const std::string& name) {
   const std::filesystem::path dir = std::filesystem::path(::testing::TempDir()) / name;

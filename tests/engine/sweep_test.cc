@@ -342,6 +342,39 @@ TEST(Sweep, RunsPatternsSelectByName) {
   EXPECT_FALSE(fs::exists(out / "grid.toml")) << "a bad pattern wrote the folder's grid";
 }
 
+// --list estimates the time still needed: a pending run from the finished runs of its group
+// (here one whose metrics say 7200 s for its 3000 steps: 2.4 s per step, so 2.0 h for another
+// 3000), a run of a group with none finished not at all; the closing line adds them up.
+TEST(Sweep, ListEstimatesTheTimeToGo) {
+  const fs::path grid = WriteGrid("sweep_eta.toml", kGrid);
+  const fs::path out = FreshDir("sweep_eta");
+  const auto ran = RunProcess({BsacBinary(), "sweep", grid.string(), "--out", out.string(),
+                               "--runs", "env=Hopper-v2_seed=0"});
+  ASSERT_EQ(ran.exit_code, 0) << ran.out << ran.err;
+  std::ofstream(out / "env=Hopper-v2_seed=0" / "metrics.csv")
+      << "kind,step,wall_seconds,episode,return,length,eval_std,eval_min,eval_max\n"
+         "eval,1000,2400,1,10,1000,0,0,0\n"
+         "eval,3000,7200,3,30,1000,0,0,0\n";
+  const auto listed = RunProcess({BsacBinary(), "sweep", grid.string(), "--out", out.string(),
+                                  "--list", "--jobs", "2"});
+  ASSERT_EQ(listed.exit_code, 0) << listed.err;
+  const auto line_of = [&](const std::string& name) {
+    const size_t at = listed.out.find("  " + name + " ");
+    return at == std::string::npos ? std::string()
+                                   : listed.out.substr(at, listed.out.find('\n', at) - at);
+  };
+  EXPECT_NE(line_of("env=Hopper-v2_seed=0").find("done"), std::string::npos) << listed.out;
+  EXPECT_NE(line_of("env=Hopper-v2_seed=1")
+                .find("pending (about 2.0 h, as its group's finished runs took)"),
+            std::string::npos)
+      << listed.out;
+  EXPECT_EQ(line_of("env=Walker2d-v2_seed=1").find("about"), std::string::npos) << listed.out;
+  EXPECT_NE(listed.out.find("about 2.0 h to go over 1 run, run after run (2 at once: about 1.0 "
+                            "h); 2 more without an estimate"),
+            std::string::npos)
+      << listed.out;
+}
+
 TEST(Sweep, VariantsMultiplyAndApplyWhereTheySay) {
   const fs::path grid = WriteGrid("sweep_variants.toml", std::string(kGrid) + R"(
 [[variant]]
