@@ -6,6 +6,7 @@
 # stop, a reboot or a new machine, the same command continues the campaign:
 #   setsid experiments/campaign.sh [BSAC] [RUNS_ROOT] >> RUNS_ROOT/campaign.out 2>&1 < /dev/null &
 #   kill "$(cat RUNS_ROOT/campaign.pid)"     # stops it: every running run writes a checkpoint
+#   bsac sweep experiments/NAME.toml --out RUNS_ROOT/NAME --list --jobs 2  # what is left, how long
 # BSAC defaults to `bsac` on the PATH, RUNS_ROOT to /work/runs (outside the repository: run
 # folders are large). Runs from the repository's root (grids name spec files relative to it).
 # Record finished runs with experiments/record.sh; this script writes nothing into the repository.
