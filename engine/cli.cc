@@ -196,7 +196,9 @@ int RunCli(int argc, const char* const* argv, const vecenv::MujocoVersion& mujoc
       ->required();
   sweep->add_option("--jobs", sweep_options.jobs, "runs at once, one thread each (0: one per core)")
       ->capture_default_str();
-  sweep->add_flag("--list", sweep_options.list, "print the runs and their states; runs and writes nothing");
+  sweep->add_flag("--list", sweep_options.list,
+                  "print the runs, their states and the time they still need; runs and writes "
+                  "nothing");
   sweep->add_flag("--retry-failed", sweep_options.retry_failed, "run failed runs again");
   sweep->add_option("--recorded", sweep_options.recorded,
                     "a folder of records (experiments/record.sh): runs recorded there as finished "
