@@ -429,6 +429,85 @@ std::string Duration(double seconds) {
   return fmt::format("{:.1f} h", seconds / 3600);
 }
 
+// Wall seconds per env step of each group's finished runs, averaged (a group: the runs that
+// differ only in the seed, as WithoutSeed names them).
+std::map<std::string, double> GroupPace(const std::string& out, const Grid& grid) {
+  std::map<std::string, std::vector<double>> each;
+  for (const GridRun& r : grid.runs) {
+    int64_t step = -1;
+    if (StateOf(FilesOf(out, r), r, &step) != State::kDone) continue;
+    std::vector<MetricRow> rows;
+    try {
+      rows = ReadMetricRows((FilesOf(out, r).folder / "metrics.csv").string());
+    } catch (const std::exception&) {
+      continue;  // unreadable: no pace from it
+    }
+    if (!rows.empty() && rows.back().step > 0 && rows.back().wall > 0) {
+      each[WithoutSeed(r.name)].push_back(rows.back().wall / rows.back().step);
+    }
+  }
+  std::map<std::string, double> pace;
+  for (const auto& [group, values] : each) {
+    for (double v : values) pace[group] += v / values.size();
+  }
+  return pace;
+}
+
+// The wall time that runs still need, added up run by run.
+struct ToGo {
+  double seconds = 0;
+  int estimated = 0, unknown = 0;
+  // Adds a run that will run and returns the words for its estimate (" (...)", or "" without
+  // one): a started run from its pace over its last 50k env steps (a running run is at its
+  // newest row, an interrupted one resumes from its checkpoint), a pending one from the
+  // finished runs of its group.
+  std::string Add(const std::string& out, const GridRun& r, State s, int64_t step,
+                  const std::map<std::string, double>& pace) {
+    if (s == State::kPending) {
+      const auto it = pace.find(WithoutSeed(r.name));
+      if (it == pace.end()) {
+        ++unknown;
+        return "";
+      }
+      const double left = it->second * double(r.config.steps);
+      seconds += left;
+      ++estimated;
+      return fmt::format(" (about {}, as its group's finished runs took)", Duration(left));
+    }
+    std::vector<MetricRow> rows;
+    try {
+      rows = ReadMetricRows((FilesOf(out, r).folder / "metrics.csv").string());
+    } catch (const std::exception&) {
+      // none yet, or unreadable: no estimate
+    }
+    const double rate = RecentStepRate(rows, 50000);
+    if (!std::isfinite(rate)) {
+      ++unknown;
+      return "";
+    }
+    const double at = s == State::kRunning ? std::max(rows.back().step, double(step))
+                                           : double(std::max<int64_t>(step, 0));
+    const double left = std::max(0.0, double(r.config.steps) - at) / rate;
+    seconds += left;
+    ++estimated;
+    return fmt::format(" ({:.0f} env steps/s {}: about {} to go)", rate,
+                       s == State::kRunning ? "lately" : "when it stopped", Duration(left));
+  }
+  // "about 13.8 h to go over 6 runs, run after run (2 at once: about 6.9 h); ..."
+  std::string Summary(int jobs) const {
+    const char* why = "not yet evaluated, or no finished run of their group";
+    if (estimated == 0) {
+      return fmt::format("{} run{} to go, none with an estimate yet ({})", unknown,
+                         unknown == 1 ? "" : "s", why);
+    }
+    std::string text = fmt::format("about {} to go over {} run{}, run after run",
+                                   Duration(seconds), estimated, estimated == 1 ? "" : "s");
+    if (jobs > 1) text += fmt::format(" ({} at once: about {})", jobs, Duration(seconds / jobs));
+    if (unknown > 0) text += fmt::format("; {} more without an estimate ({})", unknown, why);
+    return text;
+  }
+};
+
 std::string LastLines(const fs::path& log, size_t count) {
   std::ifstream in(log);
   std::vector<std::string> lines;
@@ -700,27 +779,8 @@ int RunSweepRanked(const SweepOptions& o, std::ostream& out, std::ostream& err, 
       out << (o.shard_count > 1 ? " by --runs" : fmt::format(", {} selected by --runs", mine.size()));
     }
     out << "\n";
-    // Time estimates: a started run's from its recent pace, a pending one's from the finished
-    // runs of its group (the runs that differ from it only in the seed): their wall seconds
-    // per env step.
-    const auto rows_of = [&](const GridRun& r) {
-      try {
-        return ReadMetricRows((FilesOf(o.out, r).folder / "metrics.csv").string());
-      } catch (const std::exception&) {
-        return std::vector<MetricRow>{};  // none yet, or unreadable: no estimate
-      }
-    };
-    std::map<std::string, std::vector<double>> group_pace;
-    for (const GridRun& r : grid.runs) {
-      int64_t step = -1;
-      if (StateOf(FilesOf(o.out, r), r, &step) != State::kDone) continue;
-      const std::vector<MetricRow> rows = rows_of(r);
-      if (!rows.empty() && rows.back().step > 0 && rows.back().wall > 0) {
-        group_pace[WithoutSeed(r.name)].push_back(rows.back().wall / rows.back().step);
-      }
-    }
-    double to_go = 0;  // seconds, over the listed runs with an estimate
-    int estimated = 0, unknown = 0;
+    const std::map<std::string, double> pace = GroupPace(o.out, grid);
+    ToGo to_go;
     for (const GridRun* r : mine) {
       int64_t step = -1;
       const RunFiles f = FilesOf(o.out, *r);
@@ -728,51 +788,24 @@ int RunSweepRanked(const SweepOptions& o, std::ostream& out, std::ostream& err, 
       std::string what = Name(s);
       int64_t planned = -1;
       const std::string differs = SettingsDiffer(f.folder, r->config, &planned);
-      std::string estimate;
+      bool will_run = differs.empty() && s != State::kDone && s != State::kFailed;
       if (s == State::kInterrupted && planned >= 0 && planned < r->config.steps &&
           step >= planned) {
         what = fmt::format("done at step {}; the grid extends it to {}", step, r->config.steps);
       } else if (s == State::kInterrupted || s == State::kRunning) {
         what += fmt::format(" at step {} of {}", std::max<int64_t>(step, 0), r->config.steps);
-        const std::vector<MetricRow> rows = rows_of(*r);
-        const double rate = RecentStepRate(rows, 50000);
-        if (std::isfinite(rate)) {
-          // A running run is at its newest row; an interrupted one resumes from its checkpoint.
-          const double at = s == State::kRunning ? std::max(rows.back().step, double(step))
-                                                 : double(std::max<int64_t>(step, 0));
-          const double seconds = std::max(0.0, double(r->config.steps) - at) / rate;
-          estimate = fmt::format(" ({:.0f} env steps/s {}: about {} to go)", rate,
-                                 s == State::kRunning ? "lately" : "when it stopped",
-                                 Duration(seconds));
-          to_go += seconds;
-          ++estimated;
-        } else {
-          ++unknown;
-        }
-      } else if (s == State::kPending) {
-        const auto pace = group_pace.find(WithoutSeed(r->name));
-        if (pace != group_pace.end()) {
-          double per_step = 0;
-          for (double p : pace->second) per_step += p / pace->second.size();
-          const double seconds = per_step * double(r->config.steps);
-          estimate = fmt::format(" (about {}, as its group's finished runs took)",
-                                 Duration(seconds));
-          to_go += seconds;
-          ++estimated;
-        } else {
-          ++unknown;
-        }
       }
-      what += estimate;
-      if (!differs.empty()) what = "its folder holds other settings: " + differs;
+      std::string why_not, record;
       if (s == State::kPending && !o.recorded.empty()) {
-        std::string why_not;
-        const std::string record = RecordOf(o.recorded, *r, &why_not);
-        if (!record.empty()) {
-          what = "recorded in " + record;
-        } else if (!why_not.empty()) {
-          what += " (" + why_not + ")";
-        }
+        record = RecordOf(o.recorded, *r, &why_not);
+        will_run = will_run && record.empty();
+      }
+      if (will_run) what += to_go.Add(o.out, *r, s, step, pace);
+      if (!differs.empty()) what = "its folder holds other settings: " + differs;
+      if (!record.empty()) {
+        what = "recorded in " + record;
+      } else if (!why_not.empty()) {
+        what += " (" + why_not + ")";
       }
       if (s == State::kFailed) {
         std::string first = LastLines(f.failed, 1);
@@ -781,18 +814,7 @@ int RunSweepRanked(const SweepOptions& o, std::ostream& out, std::ostream& err, 
       }
       out << fmt::format("  {:<60} {}\n", r->name, what);
     }
-    if (estimated > 0 || unknown > 0) {
-      out << fmt::format("about {} to go over {} run{}, run after run", Duration(to_go),
-                         estimated, estimated == 1 ? "" : "s");
-      if (o.jobs > 1) {
-        out << fmt::format(" ({} at once: about {})", o.jobs, Duration(to_go / o.jobs));
-      }
-      if (unknown > 0) {
-        out << fmt::format("; {} more without an estimate (not yet evaluated, or no finished run "
-                           "of their group)", unknown);
-      }
-      out << "\n";
-    }
+    if (to_go.estimated > 0 || to_go.unknown > 0) out << to_go.Summary(o.jobs) << "\n";
     return 0;
   }
 
@@ -846,6 +868,20 @@ int RunSweepRanked(const SweepOptions& o, std::ostream& out, std::ostream& err, 
                        o.recorded.empty() ? "" : fmt::format("{} recorded, ", recorded),
                        queue.size(), jobs,
                        ranks > 1 ? fmt::format(" on each of {} ranks", ranks) : "");
+    if (!queue.empty()) {
+      // What the queue will take, as --list estimates it (a failed run retried is started or
+      // pending by its checkpoint).
+      const std::map<std::string, double> pace = GroupPace(o.out, grid);
+      ToGo to_go;
+      for (const int index : queue) {
+        const GridRun& r = grid.runs[static_cast<size_t>(index)];
+        int64_t step = -1;
+        State s = StateOf(FilesOf(o.out, r), r, &step);
+        if (s == State::kFailed) s = step >= 0 ? State::kInterrupted : State::kPending;
+        to_go.Add(o.out, r, s, step, pace);
+      }
+      if (to_go.estimated > 0) out << who << to_go.Summary(jobs * ranks) << "\n";
+    }
 #ifdef BSAC_WITH_MPI
     if (ranks > 1) {
       dispatcher = std::make_unique<RootDispatcher>(std::move(queue), ranks);

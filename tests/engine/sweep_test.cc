@@ -232,6 +232,9 @@ TEST(Sweep, RecordedRunsAreNotRunAgain) {
   EXPECT_NE(listed.out.find("holds other settings: hidden is 48, the grid says 32"),
             std::string::npos)
       << listed.out;
+  // The recorded run is not one to go; the other two have no finished run to be timed by.
+  EXPECT_NE(listed.out.find("\n2 runs to go, none with an estimate yet"), std::string::npos)
+      << listed.out;
 
   const auto ran = RunProcess({BsacBinary(), "sweep", grid.string(), "--out", second.string(),
                                "--recorded", records.string()});
@@ -344,7 +347,8 @@ TEST(Sweep, RunsPatternsSelectByName) {
 
 // --list estimates the time still needed: a pending run from the finished runs of its group
 // (here one whose metrics say 7200 s for its 3000 steps: 2.4 s per step, so 2.0 h for another
-// 3000), a run of a group with none finished not at all; the closing line adds them up.
+// 3000), a run of a group with none finished not at all; the closing line adds them up, and a
+// sweep's first lines say it of the runs it is about to run.
 TEST(Sweep, ListEstimatesTheTimeToGo) {
   const fs::path grid = WriteGrid("sweep_eta.toml", kGrid);
   const fs::path out = FreshDir("sweep_eta");
@@ -373,6 +377,13 @@ TEST(Sweep, ListEstimatesTheTimeToGo) {
                             "h); 2 more without an estimate"),
             std::string::npos)
       << listed.out;
+  // A sweep says the same of its queue as it starts.
+  const auto next = RunProcess({BsacBinary(), "sweep", grid.string(), "--out", out.string(),
+                                "--runs", "env=Hopper-v2_seed=1", "--jobs", "1"});
+  ASSERT_EQ(next.exit_code, 0) << next.out << next.err;
+  EXPECT_NE(next.out.find("bsac sweep: about 2.0 h to go over 1 run, run after run\n"),
+            std::string::npos)
+      << next.out;
 }
 
 TEST(Sweep, VariantsMultiplyAndApplyWhereTheySay) {
