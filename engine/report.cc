@@ -820,18 +820,18 @@ std::string WriteReport(const ReportOptions& o) {
       for (const Group* g : tg) {
         std::vector<double> scores, aucs, trains, walls, cpus;
         const std::vector<const Run*> reached = AtStep(*g, b);
+        if (!Counted(reached.size(), g->runs.size(), o.partial)) {
+          md += fmt::format("| {} | {} | incomplete: {} of {} seeds reached {} | | | | | | | | |{}\n",
+                            g->label, g->runs.size(), reached.size(), g->runs.size(), Steps(b),
+                            empty);
+          continue;
+        }
         for (const Run* r : reached) {
           scores.push_back(ScoreAt(r->eval_step, r->eval_return, b));
           aucs.push_back(AreaUnderCurve(r->eval_step, r->eval_return, b));
           trains.push_back(TrainAverageAt(*r, b));
           walls.push_back(At(*r, r->row_wall, b, 0.0));
           cpus.push_back(At(*r, r->row_cpu, b, NAN));  // NaN in files without cpu_seconds
-        }
-        if (!Counted(reached.size(), g->runs.size(), o.partial)) {
-          md += fmt::format("| {} | {} | incomplete: {} of {} seeds reached {} | | | | | | | | |{}\n",
-                            g->label, g->runs.size(), reached.size(), g->runs.size(), Steps(b),
-                            empty);
-          continue;
         }
         const SeedStats s = Summarize(scores);
         double auc = 0, train = 0, wall = 0, cpu = 0;  // cpu: NaN when a seed lacks it

@@ -429,19 +429,24 @@ std::string Duration(double seconds) {
   return fmt::format("{:.1f} h", seconds / 3600);
 }
 
+// A run's metrics rows; none where the file is missing or unreadable (then no estimate).
+std::vector<MetricRow> RowsOf(const RunFiles& f) {
+  try {
+    return ReadMetricRows((f.folder / "metrics.csv").string());
+  } catch (const std::exception&) {
+    return {};
+  }
+}
+
 // Wall seconds per env step of each group's finished runs, averaged (a group: the runs that
 // differ only in the seed, as WithoutSeed names them).
 std::map<std::string, double> GroupPace(const std::string& out, const Grid& grid) {
   std::map<std::string, std::vector<double>> each;
   for (const GridRun& r : grid.runs) {
+    const RunFiles f = FilesOf(out, r);
     int64_t step = -1;
-    if (StateOf(FilesOf(out, r), r, &step) != State::kDone) continue;
-    std::vector<MetricRow> rows;
-    try {
-      rows = ReadMetricRows((FilesOf(out, r).folder / "metrics.csv").string());
-    } catch (const std::exception&) {
-      continue;  // unreadable: no pace from it
-    }
+    if (StateOf(f, r, &step) != State::kDone) continue;
+    const std::vector<MetricRow> rows = RowsOf(f);
     if (!rows.empty() && rows.back().step > 0 && rows.back().wall > 0) {
       each[WithoutSeed(r.name)].push_back(rows.back().wall / rows.back().step);
     }
@@ -474,12 +479,7 @@ struct ToGo {
       ++estimated;
       return fmt::format(" (about {}, as its group's finished runs took)", Duration(left));
     }
-    std::vector<MetricRow> rows;
-    try {
-      rows = ReadMetricRows((FilesOf(out, r).folder / "metrics.csv").string());
-    } catch (const std::exception&) {
-      // none yet, or unreadable: no estimate
-    }
+    const std::vector<MetricRow> rows = RowsOf(FilesOf(out, r));
     const double rate = RecentStepRate(rows, 50000);
     if (!std::isfinite(rate)) {
       ++unknown;
@@ -828,8 +828,11 @@ int RunSweepRanked(const SweepOptions& o, std::ostream& out, std::ostream& err, 
   int done = 0, failed = 0, recorded = 0;
   std::unique_ptr<Dispatcher> dispatcher;
   if (rank == 0) {
-    // Rank 0 reads the states and holds the queue.
+    // Rank 0 reads the states and holds the queue, and says what the queue will take, as
+    // --list estimates it (a failed run retried counts as started or pending by its checkpoint).
     std::vector<int> queue;
+    const std::map<std::string, double> pace = GroupPace(o.out, grid);
+    ToGo to_go;
     for (size_t k = 0; k < mine.size(); ++k) {
       const GridRun* r = mine[k];
       int64_t step = -1;
@@ -859,6 +862,10 @@ int RunSweepRanked(const SweepOptions& o, std::ostream& out, std::ostream& err, 
             << LastLines(f.failed, 5);
       } else {
         queue.push_back(mine_index[k]);
+        const State from = s != State::kFailed ? s
+                           : step >= 0             ? State::kInterrupted
+                                                   : State::kPending;
+        to_go.Add(o.out, *r, from, step, pace);
       }
     }
     out << fmt::format("{}{} runs in {}{}; {} done, {}{} to run, {} at once{}\n", who, mine.size(),
@@ -868,20 +875,7 @@ int RunSweepRanked(const SweepOptions& o, std::ostream& out, std::ostream& err, 
                        o.recorded.empty() ? "" : fmt::format("{} recorded, ", recorded),
                        queue.size(), jobs,
                        ranks > 1 ? fmt::format(" on each of {} ranks", ranks) : "");
-    if (!queue.empty()) {
-      // What the queue will take, as --list estimates it (a failed run retried is started or
-      // pending by its checkpoint).
-      const std::map<std::string, double> pace = GroupPace(o.out, grid);
-      ToGo to_go;
-      for (const int index : queue) {
-        const GridRun& r = grid.runs[static_cast<size_t>(index)];
-        int64_t step = -1;
-        State s = StateOf(FilesOf(o.out, r), r, &step);
-        if (s == State::kFailed) s = step >= 0 ? State::kInterrupted : State::kPending;
-        to_go.Add(o.out, r, s, step, pace);
-      }
-      if (to_go.estimated > 0) out << who << to_go.Summary(jobs * ranks) << "\n";
-    }
+    if (to_go.estimated > 0) out << who << to_go.Summary(jobs * ranks) << "\n";
 #ifdef BSAC_WITH_MPI
     if (ranks > 1) {
       dispatcher = std::make_unique<RootDispatcher>(std::move(queue), ranks);
